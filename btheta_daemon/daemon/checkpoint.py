@@ -23,6 +23,11 @@ What is saved, and why this way (format version CHECKPOINT_VERSION):
   in state.json, at the last planner step, is used). A restart integrates the encoder
   counts from this mark to the robot's current counts (daemon/resync.py), which covers
   the motion after the last mark, including the robot driving on while no daemon ran.
+
+A restarted run's log carries the checkpoint it resumed from (`resume_metadata`, the
+"resume" entry of its metadata record, written at the head of every file of the log), so
+`btheta replay --check` rebuilds the restarted daemon exactly: the journal replayed into
+a fresh planner, the pilot started from the same pose marks.
 """
 
 from __future__ import annotations
@@ -61,6 +66,8 @@ POSE_FILE = "pose.json"
 # integrated as one arc on restart; 60 ms of it is a few millimetres at 0.2 m/s.
 MARK_EVERY = 4
 STATUS_RUNNING = "running"
+# The log metadata key holding the checkpoint a restarted run resumed from (JSON).
+RESUME_KEY = "resume"
 
 Counts = tuple[int, int]
 
@@ -114,6 +121,47 @@ class Checkpoint:
     @property
     def resumable(self) -> bool:
         return self.status == STATUS_RUNNING
+
+    def to_json(self) -> dict[str, object]:
+        """Everything a restart uses, as JSON (the journal in its file's form)."""
+        return {"version": CHECKPOINT_VERSION, "run_id": self.run_id, "seed": self.seed,
+                "params": dataclasses.asdict(self.params),
+                "journal": [{"a": e.action, "o": e.observation} for e in self.journal],
+                "action_start": self.action_start.to_json(), "mark": self.mark.to_json(),
+                "status": self.status, "restarts": self.restarts}
+
+    @staticmethod
+    def from_json(data: Mapping[str, Any]) -> Checkpoint:
+        """The checkpoint `to_json` described; KeyError / TypeError / ValueError if not."""
+        if data.get("version") != CHECKPOINT_VERSION:
+            raise ValueError(f"checkpoint version {data.get('version')!r} is not "
+                             f"{CHECKPOINT_VERSION}")
+        return Checkpoint(
+            run_id=str(data["run_id"]), seed=int(data["seed"]),
+            params=PlannerParams(**data["params"]),
+            journal=tuple(JournalEntry(e["a"], e["o"]) for e in data["journal"]),
+            action_start=PoseMark.from_json(data["action_start"]),
+            mark=PoseMark.from_json(data["mark"]), status=str(data["status"]),
+            restarts=int(data["restarts"]))
+
+
+def resume_metadata(checkpoint: Checkpoint | None) -> dict[str, str]:
+    """The log metadata of a run that resumes from `checkpoint` (none for a fresh run)."""
+    if checkpoint is None:
+        return {}
+    return {RESUME_KEY: json.dumps(checkpoint.to_json(), separators=(",", ":"))}
+
+
+def resumed_from(metadata: Mapping[str, str]) -> Checkpoint | None:
+    """The checkpoint a logged run resumed from (`resume_metadata`), None for a fresh run."""
+    text = metadata.get(RESUME_KEY)
+    if text is None:
+        return None
+    try:
+        return Checkpoint.from_json(json.loads(text))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise CheckpointError(f"the log's '{RESUME_KEY}' metadata is not a checkpoint "
+                              f"({exc!r})") from exc
 
 
 def observation_from(record: Mapping[str, Any]) -> Observation:
@@ -276,10 +324,11 @@ class CheckpointStore:
 
 
 class CheckpointedPlanner(BThetaPlanner):
-    """A BThetaPlanner that journals each step in a CheckpointStore and, given a
-    checkpoint, first replays its journal (first_action() returns the interrupted action)."""
+    """A BThetaPlanner that journals each step in a CheckpointStore (if any: replay keeps
+    none) and, given a checkpoint, first replays its journal (first_action() returns the
+    interrupted action)."""
 
-    def __init__(self, params: PlannerParams, seed: int, store: CheckpointStore,
+    def __init__(self, params: PlannerParams, seed: int, store: CheckpointStore | None,
                  resume: Checkpoint | None = None) -> None:
         super().__init__(params, seed)
         self.store = store
@@ -302,7 +351,7 @@ class CheckpointedPlanner(BThetaPlanner):
         return action
 
     def step(self, observation: Observation) -> Action:
-        if self.pending is not None:
+        if self.pending is not None and self.store is not None:
             self.store.step(self.pending, observation)
         action = super().step(observation)
         self.pending = action

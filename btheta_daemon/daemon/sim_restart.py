@@ -23,7 +23,7 @@ from pathlib import Path
 import structlog
 
 from btheta_daemon.config import Config
-from btheta_daemon.daemon.checkpoint import CheckpointStore
+from btheta_daemon.daemon.checkpoint import Checkpoint, CheckpointStore, resume_metadata
 from btheta_daemon.daemon.mcap_log import McapLog
 from btheta_daemon.daemon.outcome import checkpoint_status
 from btheta_daemon.daemon.runner import Daemon, RunResult
@@ -122,13 +122,14 @@ class RestartingSimSession:
     def radius(self) -> float:
         return self.robot.spec.radius
 
-    def _open_log(self, name: str) -> McapLog | None:
+    def _open_log(self, name: str, resume: Checkpoint | None) -> McapLog | None:
         if self.log_dir is None:
             return None
+        # A restarted run's log holds the checkpoint it resumed from: replay needs it.
         mcap = open_log(self.config, self.log_dir, name, map=self.world.name,
                         start=f"{self.start.x},{self.start.y},{self.start.theta}",
                         faults=self.faults.model_dump_json(), planner_seed=str(self.seed),
-                        **map_record(self.map_path))
+                        **map_record(self.map_path), **resume_metadata(resume))
         self.logs.append(mcap)
         return mcap
 
@@ -137,7 +138,7 @@ class RestartingSimSession:
         checkpoint = store.load() if resume else None
         if checkpoint is None:
             store.clear()
-        mcap = self._open_log(log_name)
+        mcap = self._open_log(log_name, checkpoint)
         robot = self.robot
         daemon = build_daemon(self.config, transport, clock=transport.clock, log=mcap,
                               run_id=self.run_id, heading=self.start.theta,

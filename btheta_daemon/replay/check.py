@@ -31,6 +31,7 @@ from typing import Any
 
 from btheta_daemon.coverage.actions import Action, Finished, Observation
 from btheta_daemon.coverage.errors import PlanningError
+from btheta_daemon.daemon.checkpoint import CheckpointError
 from btheta_daemon.daemon.mcap_log import LogEntry
 from btheta_daemon.daemon.recorder import describe_action, describe_observation
 from btheta_daemon.daemon.runner import SAFE_RETRY
@@ -168,6 +169,10 @@ class _Replay:
             action = fn(*args)
         except PlanningError as exc:  # the live run's planner task died the same way?
             self.planner_error = str(exc)
+            action = Finished()
+        except CheckpointError as exc:  # the journal a restarted run resumed from
+            self._diverge(0.0, "the resumed checkpoint's journal", "the journalled actions",
+                          str(exc))
             action = Finished()
         finally:
             self.planner_time += time.perf_counter() - start
@@ -344,16 +349,20 @@ class _Replay:
 
 def check_run(log: RunLog) -> CheckResult:
     """Replay one run's log through the core its metadata describes; stop at a divergence."""
-    replay = _Replay(run_setup(log.metadata))
+    setup = run_setup(log.metadata)
+    replay = _Replay(setup)
     for entry in log:
         replay.on_entry(entry)
         if replay.divergence is not None:
             break
     replay.finish(log.complete and not log.truncated)
-    if RESTARTED.search(log.metadata.get("run_id", "")):
-        replay.notes.append("this run went on from a killed run's checkpoint (its planner "
-                            "started from the checkpoint's journal, which the log does not "
-                            "hold): expect a divergence at its first action")
+    if setup.resume is not None:
+        replay.notes.append(f"this run went on from a killed run's checkpoint: its planner "
+                            f"replayed {len(setup.resume.journal)} journalled steps first")
+    elif RESTARTED.search(log.metadata.get("run_id", "")):
+        replay.notes.append("this run went on from a killed run's checkpoint, which its "
+                            "log does not hold (written before logs carried it): expect a "
+                            "divergence at its first action")
     return CheckResult(commands=replay.compared, frames=replay.frames,
                        actions=replay.next_index - 1, planner_time=replay.planner_time,
                        divergence=replay.divergence, notes=tuple(replay.notes))

@@ -3,6 +3,9 @@
 `btheta replay --check` drives these very objects (the runner's ResyncPilot: odometry,
 safety supervisor, motion controller; and the B-Theta* planner), built with the same
 session helpers the daemon uses, so the check exercises the daemon's code, not a copy.
+A run restarted from a killed run's checkpoint logs that checkpoint (daemon/checkpoint.py
+`resume_metadata`): its pilot and planner are rebuilt as build_daemon builds them on a
+restart (pose marks to resume from; the journal replayed into the planner).
 """
 
 from __future__ import annotations
@@ -12,6 +15,12 @@ from dataclasses import dataclass
 
 from btheta_daemon.config import Config, parse_config
 from btheta_daemon.coverage.planner import BThetaPlanner
+from btheta_daemon.daemon.checkpoint import (
+    Checkpoint,
+    CheckpointedPlanner,
+    CheckpointError,
+    resumed_from,
+)
 from btheta_daemon.daemon.connection import stream_ids
 from btheta_daemon.daemon.resync import ResyncPilot
 from btheta_daemon.daemon.safety import SafetyParams, SafetySupervisor
@@ -28,6 +37,7 @@ class RunSetup:
     seed: int  # the planner's seed
     heading: float  # planner-frame heading of the odometry x axis (the start heading in a sim)
     start: tuple[float, float, float] | None  # map-frame start pose of a simulation
+    resume: Checkpoint | None = None  # the checkpoint a restarted run went on from
 
 
 def _floats(text: str, what: str) -> tuple[float, ...]:
@@ -60,20 +70,31 @@ def run_setup(metadata: dict[str, str]) -> RunSetup:
         # A simulation's odometry frame starts at the start pose with the map's axes
         # (daemon/session.py SimSession); a robot's planner frame is its odometry frame.
         heading = start[2] if start is not None else 0.0
-    return RunSetup(config, seed, heading, start)
+    try:
+        resume = resumed_from(metadata)
+    except CheckpointError as exc:
+        raise ReplayError(str(exc)) from exc
+    return RunSetup(config, seed, heading, start, resume)
 
 
 def build_pilot(setup: RunSetup) -> ResyncPilot:
-    """The pilot as daemon/session.py build_daemon wires it for a fresh run (no checkpoint
-    marks are kept: replay writes no state)."""
+    """The pilot as daemon/session.py build_daemon wires it (no checkpoint marks are kept:
+    replay writes no state)."""
     model = setup.config.robot.model
     safety = SafetySupervisor(SafetyParams(stasis=model == "create2"))
-    return ResyncPilot(model, motion_params(setup.config), safety, heading=setup.heading)
+    resume = setup.resume
+    return ResyncPilot(model, motion_params(setup.config), safety, heading=setup.heading,
+                       resume=resume.mark if resume is not None else None,
+                       resume_start=resume.action_start.pose if resume is not None else None)
 
 
 def build_planner(setup: RunSetup) -> BThetaPlanner:
-    """The planner with the run's parameters and seed."""
-    return BThetaPlanner(planner_params(setup.config), setup.seed)
+    """The planner with the run's parameters and seed; a restarted run's replays the
+    checkpoint's journal first (and refuses one its planner does not reproduce)."""
+    if setup.resume is None:
+        return BThetaPlanner(planner_params(setup.config), setup.seed)
+    resume = setup.resume
+    return CheckpointedPlanner(resume.params, resume.seed, None, resume)
 
 
 def logged_stream_ids(setup: RunSetup) -> tuple[int, ...]:
