@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 from btheta_daemon.coverage.actions import Bumped, MotionKind
 from btheta_daemon.coverage.boundary import BoundaryFollower, choose_mode
+from btheta_daemon.coverage.boundary_run import BoundaryMemory, follow_boundary
 from btheta_daemon.coverage.model_m import Cell, ModelM, step
 from btheta_daemon.coverage.robot import Behaviour, Robot
 
@@ -31,6 +32,11 @@ LATERAL: dict[tuple[str, str], tuple[str, ...]] = {
 # path, so a contact on the followed curve is within r / 2 of one (plus the sawtooth).
 KNOWN_BOUNDARY_RADII = 0.75
 SIDE_CELLS = {"E": ("NE", "E", "SE"), "W": ("NW", "W", "SW")}
+# Where (in radii across and ahead of a lane's end) unswept floor makes the robot drive on to
+# contact: between this lane and the next, just beyond the end, where two discs ending at
+# cell centres leave a scallop unless the boundary sweep reached it.
+PROBE_SAMPLE_ACROSS = (-0.9, 0.9)
+PROBE_SAMPLE_AHEAD = (0.5, 0.8)
 
 
 def direction_order(model: ModelM, cell: Cell, vertical: str, side: str) -> list[str]:
@@ -77,6 +83,8 @@ class Mover:
         self.robot = robot
         self.boundary = boundary
         self.on_boundary_done = on_boundary_done
+        self.memory = BoundaryMemory(robot.params.radius)
+        self._follows = 0
 
     def move(self, cell: Cell, target: Cell, kind: MotionKind) -> Behaviour[bool]:
         """Drive from cell's centre to target's; True when the robot got there."""
@@ -86,7 +94,7 @@ class Mover:
         if not isinstance(obs, Bumped):
             robot.m.add(target)
             return True
-        robot.m.mark_blocked(target)
+        robot.m.mark_blocked(target, touched=True)
         if self.boundary and not robot.b.near(obs.pose.x, obs.pose.y,
                                               KNOWN_BOUNDARY_RADII * robot.params.radius):
             yield from self._boundary_loop(cell, obs)
@@ -97,10 +105,13 @@ class Mover:
         robot = self.robot
         mode = choose_mode(robot.m, cell, bump.pose.theta, robot.rng)
         follower = BoundaryFollower(robot, mode, bump)
-        closed = yield from follower.run()
+        self._follows += 1
+        closed = yield from follow_boundary(robot, follower, self.memory, self._follows)
         robot.boundary_paths.append(list(follower.path))
         if closed:
             robot.stats.boundary_loops += 1
+        elif closed is None:
+            robot.stats.boundary_stops += 1
         else:
             # Lost or stuck: the way back is the way it came, which the disc swept free.
             robot.stats.boundary_aborts += 1
@@ -132,6 +143,8 @@ def boustrophedon(robot: Robot, mover: Mover, cell: Cell, vertical: str = "N",
     """
     while True:
         order = direction_order(robot.m, cell, vertical, side)
+        if (not order or order[0] != vertical) and _needs_probe(robot, cell, vertical):
+            yield from _probe(robot, cell, vertical)
         if not order:
             return cell
         name = order[0]
@@ -139,3 +152,31 @@ def boustrophedon(robot: Robot, mover: Mover, cell: Cell, vertical: str = "N",
         if (yield from mover.move(cell, target, "boustrophedon")):
             vertical, side = next_heading_state(name, vertical, side)
             cell = target
+
+
+def _needs_probe(robot: Robot, cell: Cell, vertical: str) -> bool:
+    """Whether the lane ends at a cell memory blocked without contact (an obstacle inferred
+    from a loop, or floor the boundary sweep covered) with floor left unswept between this
+    lane and the next ones beyond the lane's end."""
+    m = robot.m
+    ahead = step(cell, vertical)
+    if not m.is_blocked(ahead) or ahead in m.touched:
+        return False
+    x, y = m.centre(cell)
+    r = robot.params.radius
+    sign = 1.0 if vertical == "N" else -1.0
+    return any(not robot.swept.is_swept(x + dx * r, y + sign * dy * r)
+               for dx in PROBE_SAMPLE_ACROSS for dy in PROBE_SAMPLE_AHEAD)
+
+
+def _probe(robot: Robot, cell: Cell, vertical: str) -> Behaviour[None]:
+    """Drive on along the lane until contact (at most a cell) and back to the cell centre:
+    the disc sweeps the scallops a lane ending at a cell centre leaves before the wall."""
+    m = robot.m
+    m.touched.add(step(cell, vertical))
+    heading = math.pi / 2 if vertical == "N" else -math.pi / 2
+    obs = yield from robot.drive(heading, m.cell_size, "boustrophedon")
+    if not isinstance(obs, Bumped):
+        # The cell ahead is free (swept by the boundary mode, or the loop's claim was off).
+        m.add(step(cell, vertical))
+    yield from robot.drive_to(m.centre(cell), "boustrophedon")

@@ -50,6 +50,9 @@ class ModelM:
         self._prior_memo: dict[Cell, bool] = {}
         self.covered: set[Cell] = set()
         self.blocked: set[Cell] = set()
+        # Blocked cells the robot drove into up to contact (the others were inferred, e.g.
+        # from the obstacle side of a closed boundary loop).
+        self.touched: set[Cell] = set()
         # Order of first coverage; the planner's figures and stats read it.
         self.order: list[Cell] = []
 
@@ -72,10 +75,13 @@ class ModelM:
         self.order.append(cell)
         return True
 
-    def mark_blocked(self, cell: Cell) -> None:
-        """Remember that the robot could not reach this cell (an obstacle is there)."""
+    def mark_blocked(self, cell: Cell, touched: bool = False) -> None:
+        """Remember that the robot could not reach this cell (an obstacle is there);
+        touched: it found so by driving towards it until contact."""
         if cell not in self.covered:
             self.blocked.add(cell)
+            if touched:
+                self.touched.add(cell)
 
     def _swept_before(self, cell: Cell) -> bool:
         if self._prior is None:

@@ -81,6 +81,7 @@ class StatsAccumulator:
     single_goal_los_checks: int = 0
     boundary_loops: int = 0
     boundary_aborts: int = 0
+    boundary_stops: int = 0
     actions: int = 0
     truncated: bool = False
     gap_visits: int = 0
@@ -96,7 +97,7 @@ class StatsAccumulator:
             boundary_loops=self.boundary_loops, boundary_aborts=self.boundary_aborts,
             actions=self.actions, truncated=self.truncated, gap_visits=self.gap_visits,
             cells=cells, blocked=blocked,
-            boundary_squares=boundary_squares)
+            boundary_squares=boundary_squares, boundary_stops=self.boundary_stops)
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,6 +123,8 @@ class PlannerStats:
     cells: int
     blocked: int
     boundary_squares: int
+    # Follows stopped because they ran along a boundary an earlier follow covered.
+    boundary_stops: int = 0
 
     def length(self, kind: str) -> float:
         """The path length of one motion kind (metres)."""
