@@ -41,11 +41,11 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy.typing as npt
-from mcap.writer import CompressionType, Writer
 
 from btheta_daemon.daemon import messages
 from btheta_daemon.daemon.durable import fsync_directory
 from btheta_daemon.daemon.errors import LogWriteError
+from btheta_daemon.daemon.mcap_chunks import ChunkedMcapWriter
 
 # Small chunks so a flush (which ends the chunk) is cheap and a truncated file loses little.
 CHUNK_SIZE = 64 * 1024
@@ -98,34 +98,34 @@ class _File:
             self.stream: IO[bytes] = open(path, "xb")  # noqa: SIM115 (closed in finish())
         except OSError as exc:
             raise LogWriteError(f"cannot create log file {path}: {exc.strerror}") from exc
-        self.writer = Writer(self.stream, chunk_size=CHUNK_SIZE,
-                             compression=CompressionType.ZSTD)
+        self.writer = ChunkedMcapWriter(self.stream, CHUNK_SIZE)
         self.writer.start(profile=PROFILE, library=LIBRARY)
         self.writer.add_metadata(METADATA_NAME, dict(metadata))
         self.schemas: dict[str, int] = {}
-        self.channels: dict[str, int] = {}
+        self.channels: dict[tuple[str, str], int] = {}
         self.flush()
         fsync_directory(path.parent)  # so the new file's name survives a power cut too
 
     def channel(self, topic: str, schema: str) -> int:
-        key = f"{topic}\0{schema}"
-        if key not in self.channels:
+        key = (topic, schema)
+        channel = self.channels.get(key)
+        if channel is None:
             if schema not in self.schemas:
                 self.schemas[schema] = self.writer.register_schema(
                     schema, SCHEMA_ENCODING, messages.schema_text(schema))
-            self.channels[key] = self.writer.register_channel(
+            channel = self.channels[key] = self.writer.register_channel(
                 topic, MESSAGE_ENCODING, self.schemas[schema])
-        return self.channels[key]
+        return channel
 
     def size(self) -> int:
         return self.stream.tell()
 
     def flush(self) -> None:
-        self.writer.flush()  # type: ignore[no-untyped-call]
+        self.writer.flush()
         os.fsync(self.stream.fileno())
 
     def finish(self) -> None:
-        self.writer.finish()  # type: ignore[no-untyped-call]
+        self.writer.finish()
         self.stream.flush()
         os.fsync(self.stream.fileno())
         self.stream.close()
@@ -150,6 +150,11 @@ class McapLog:
         self.flush_interval = flush_interval
         self._metadata = {str(k): str(v) for k, v in metadata.items()}
         self._names = dict(packet_names or {})
+        # Precompiled encoders of the per-frame topics (messages.py).
+        self._sensors: dict[tuple[int, ...], messages.SensorsEncoder] = {}
+        self._poses: dict[str, messages.PoseEncoder] = {}
+        self._truth = messages.PoseEncoder("map")
+        self._commands = messages.CommandEncoder()
         self._part = 0
         self._file: _File | None = self._open(0)
         self._last_flush: float | None = None
@@ -181,12 +186,14 @@ class McapLog:
 
     def write(self, topic: str, t: float, obj: Mapping[str, object], schema: str) -> None:
         """Write one message (a JSON object valid for the bundled `schema`) at time t."""
+        self.write_json(topic, t, messages.encode(obj), schema)
+
+    def write_json(self, topic: str, t: float, data: bytes, schema: str) -> None:
+        """Write one message already encoded as JSON (valid for `schema`) at time t."""
         file = self._live()
-        data = messages.encode(obj)
         ns = messages.time_ns(t)
         try:
-            file.writer.add_message(file.channel(topic, schema), log_time=ns, data=data,
-                                    publish_time=ns)
+            file.writer.add_message(file.channel(topic, schema), ns, data)
             self.message_count += 1
             if file.size() >= self.rotate_bytes:
                 self._rotate()
@@ -200,23 +207,28 @@ class McapLog:
 
     def sensors(self, t: float, values: Mapping[int, int]) -> None:
         """A decoded sensor frame (packet id -> value) on /oi/sensors."""
-        self.write(TOPIC_SENSORS, t, messages.sensors_message(t, values, self._names),
-                   "btheta.OiSensors")
+        keys = tuple(values)
+        encoder = self._sensors.get(keys)
+        if encoder is None:
+            encoder = self._sensors[keys] = messages.SensorsEncoder(keys, self._names)
+        self.write_json(TOPIC_SENSORS, t, encoder.encode(t, values), "btheta.OiSensors")
 
     def command(self, t: float, data: bytes, meaning: str) -> None:
         """Bytes sent to the robot, with what they mean, on /oi/commands."""
-        self.write(TOPIC_COMMANDS, t, messages.command_message(t, data, meaning),
-                   "btheta.OiCommand")
+        self.write_json(TOPIC_COMMANDS, t, self._commands.encode(t, data, meaning),
+                        "btheta.OiCommand")
 
     def pose(self, t: float, x: float, y: float, theta: float, frame_id: str = "odom") -> None:
         """The odometry pose estimate on /pose."""
-        self.write(TOPIC_POSE, t, messages.pose_message(t, x, y, theta, frame_id),
-                   "foxglove.PoseInFrame")
+        encoder = self._poses.get(frame_id)
+        if encoder is None:
+            encoder = self._poses[frame_id] = messages.PoseEncoder(frame_id)
+        self.write_json(TOPIC_POSE, t, encoder.encode(t, x, y, theta), "foxglove.PoseInFrame")
 
     def ground_truth(self, t: float, x: float, y: float, theta: float) -> None:
         """The simulator's true pose (frame "map") on /sim/ground_truth."""
-        self.write(TOPIC_GROUND_TRUTH, t, messages.pose_message(t, x, y, theta, "map"),
-                   "foxglove.PoseInFrame")
+        self.write_json(TOPIC_GROUND_TRUTH, t, self._truth.encode(t, x, y, theta),
+                        "foxglove.PoseInFrame")
 
     def transform(self, t: float, parent: str, child: str, x: float, y: float,
                   theta: float) -> None:

@@ -213,3 +213,85 @@ def encode(obj: Mapping[str, object]) -> bytes:
                           default=_to_json).encode("utf-8")
     except ValueError as exc:
         raise LogWriteError(f"cannot log a message holding NaN or infinity: {exc}") from exc
+
+
+# --- precompiled encoders for the per-frame topics ---------------------------------------
+# A frame logs a sensor message, two poses and a command (~400k frames on a large map), and
+# json.dumps of those dicts costs ~70 us a frame. These write the same bytes as
+# `encode(<builder>(...))` from %-templates compiled once per shape (tests compare them).
+
+_STAMP = '{"timestamp":{"sec":%d,"nsec":%d}'
+
+
+def _json_text(value: object) -> str:
+    """A constant as compact JSON, escaped for a %-template."""
+    return json.dumps(value, separators=(",", ":")).replace("%", "%%")
+
+
+class SensorsEncoder:
+    """`encode(sensors_message(t, values, names))` for frames with one fixed key order."""
+
+    def __init__(self, keys: Sequence[int], names: Mapping[int, str]) -> None:
+        self.keys = tuple(keys)
+        order = sorted(self.keys)
+        self._order = order
+        # The named map, as the builder's dict comprehension leaves it: first position of a
+        # name, value of its last packet.
+        named: dict[str, int] = {}
+        for index, pid in enumerate(order):
+            named[names.get(pid, f"packet_{pid}")] = index
+        self._named = tuple(named.values())
+        packets = ",".join(f"{_json_text(str(pid))}:%d" for pid in order)
+        labels = ",".join(f"{_json_text(name)}:%d" for name in named)
+        self._template = (_STAMP + ',"clock":%r,"packets":{' + packets + '},"named":{'
+                          + labels + "}}")
+
+    def encode(self, t: float, values: Mapping[int, int]) -> bytes:
+        ns = time_ns(t)
+        row = tuple([values[pid] for pid in self._order])
+        named = self._named
+        return (self._template % (ns // NS_PER_S, ns % NS_PER_S, float(t), *row,
+                                  *[row[i] for i in named])).encode("ascii")
+
+
+class PoseEncoder:
+    """`encode(pose_message(t, x, y, theta, frame_id))` for one frame id."""
+
+    def __init__(self, frame_id: str) -> None:
+        self.frame_id = frame_id
+        self._template = (_STAMP + ',"frame_id":' + _json_text(frame_id)
+                          + ',"pose":{"position":{"x":%r,"y":%r,"z":0.0},'
+                          '"orientation":{"x":0.0,"y":0.0,"z":%r,"w":%r}}}').encode("ascii")
+
+    def encode(self, t: float, x: float, y: float, theta: float) -> bytes:
+        x, y = float(x), float(y)
+        half = theta / 2
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(half)):
+            return encode(pose_message(t, x, y, theta, self.frame_id))  # raises as it does
+        ns = time_ns(t)
+        return self._template % (ns // NS_PER_S, ns % NS_PER_S, x, y, math.sin(half),
+                                 math.cos(half))
+
+
+# Distinct (bytes, meaning) commands whose JSON tail is kept (a run sends a few hundred).
+COMMAND_CACHE = 4096
+
+
+class CommandEncoder:
+    """`encode(command_message(t, data, meaning))`, the tail cached per command."""
+
+    def __init__(self) -> None:
+        self._tails: dict[tuple[bytes, str], bytes] = {}
+
+    def encode(self, t: float, data: bytes, meaning: str) -> bytes:
+        key = (data, meaning)
+        tail = self._tails.get(key)
+        if tail is None:
+            body = encode({"data": base64.b64encode(data).decode("ascii"),
+                           "bytes": list(data), "meaning": meaning})
+            tail = b"," + body[1:]
+            if len(self._tails) >= COMMAND_CACHE:
+                self._tails.clear()
+            self._tails[key] = tail
+        ns = time_ns(t)
+        return b'{"timestamp":{"sec":%d,"nsec":%d}' % (ns // NS_PER_S, ns % NS_PER_S) + tail
