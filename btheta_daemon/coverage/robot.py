@@ -55,6 +55,8 @@ class Robot:
         # Where the boundary mode swept, as (x0, y0, x1, y1) segments (planner frame).
         self.boundary_segments: list[tuple[float, float, float, float]] = []
         self.swept = SweptMap(params.diameter)
+        # Whether any motion has been swept yet (the disc at the start is swept by the first).
+        self._swept_any = False
         self.last_from: tuple[float, float] | None = None
         # Positions driven through since the robot last stood on a cell centre of M.
         self.trail: list[tuple[float, float]] = [(0.0, 0.0)]
@@ -95,6 +97,10 @@ class Robot:
             self.last_from = path[-2] if len(path) >= 2 else (before.x, before.y)
         self._extend_trail(path)
         for a, b in pairwise(path):
+            if a == b and self._swept_any:
+                # A probe that did not move: the motion that brought the disc here swept it.
+                continue
+            self._swept_any = True
             self.swept.sweep(a[0], a[1], b[0], b[1])
             if kind == "boundary":
                 self.boundary_segments.append((a[0], a[1], b[0], b[1]))
