@@ -21,7 +21,9 @@ from btheta_daemon.coverage.robot import Robot
 
 def mark_swept_cells(robot: Robot) -> int:
     """Add to M every cell near the new boundary sweep whose whole square the robot's own
-    record (SweptMap) shows swept; returns how many. Consumes robot.boundary_segments."""
+    record (SweptMap) shows swept, and the disc centred in it too (with half a raster cell
+    to spare, so that its centre is a valid position); returns how many. Consumes
+    robot.boundary_segments."""
     segs = robot.boundary_segments
     if not segs:
         return 0
@@ -38,7 +40,9 @@ def mark_swept_cells(robot: Robot) -> int:
                     candidates.add((ci + di, cj + dj))
     added = 0
     for cell in sorted(candidates - m.covered):
-        if robot.swept.square_swept(*m.centre(cell), 0.5 * d):
+        centre = m.centre(cell)
+        if robot.swept.square_swept(*centre, 0.5 * d) and robot.swept.disc_swept(
+                *centre, 0.5 * d):
             m.add(cell)
             added += 1
     return added

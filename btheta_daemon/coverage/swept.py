@@ -89,6 +89,22 @@ class SweptMap:
             return False
         return bool(self.grid[r0:r1 + 1, c0:c1 + 1].all())
 
+    def disc_swept(self, cx: float, cy: float, radius: float) -> bool:
+        """True when every raster cell centred within radius plus half a raster cell of the
+        point is swept: then the disc of that radius there lies inside floor the robot's
+        disc swept (a raster cell counts as swept when its centre was, so without the extra
+        half cell the disc could reach a little beyond, into the wall the robot touched)."""
+        reach = radius + 0.5 * self.cell
+        r0, c0 = self.index(cx - reach, cy - reach)
+        r1, c1 = self.index(cx + reach, cy + reach)
+        rows, cols = self.grid.shape
+        if r0 < 0 or c0 < 0 or r1 >= rows or c1 >= cols:
+            return False
+        ys = self.y0 + (np.arange(r0, r1 + 1) + 0.5) * self.cell - cy
+        xs = self.x0 + (np.arange(c0, c1 + 1) + 0.5) * self.cell - cx
+        near = ys[:, None] ** 2 + xs[None, :] ** 2 <= reach * reach
+        return bool(self.grid[r0:r1 + 1, c0:c1 + 1][near].all())
+
     def fill_polygon(self, points: list[tuple[float, float]]) -> BoolGrid:
         """The raster cells whose centres lie inside the closed polygon (even-odd rule)."""
         mask = np.zeros_like(self.grid)

@@ -2,9 +2,22 @@
 
 from __future__ import annotations
 
-from btheta_daemon.coverage.boustrophedon import direction_order, next_heading_state
+import math
+
+from btheta_daemon.coverage.actions import Advance, Bumped, Rotate
+from btheta_daemon.coverage.boustrophedon import (
+    Mover,
+    boustrophedon,
+    direction_order,
+    next_heading_state,
+)
 from btheta_daemon.coverage.model_b import ModelB
 from btheta_daemon.coverage.model_m import ModelM, direction_heading, step
+from btheta_daemon.coverage.params import PlannerParams
+from btheta_daemon.coverage.robot import Robot
+from btheta_daemon.pose import Pose
+from btheta_daemon.sim.executor import IdealExecutor
+from tests.coverage.worlds import RADIUS, room
 
 CELL = (5, 5)
 
@@ -92,3 +105,27 @@ def test_model_b_squares_bound_the_robot() -> None:
     assert b.contains(1.169, 0.831)
     assert not b.contains(1.18, 1.0)
     assert len(b) == 1
+
+
+def test_a_lane_ending_at_an_inferred_obstacle_drives_on_to_contact() -> None:
+    """The cell ahead is known blocked only from a loop (never touched) and the floor
+    beyond the lane's end is unswept: the robot drives on until it bumps, then comes back
+    to its cell, so no scallop is left between this lane's end and the wall."""
+    world = room(1.0, 0.52)
+    start = Pose(0.5, 0.2, math.pi / 2)
+    executor = IdealExecutor(world, start, RADIUS)
+    robot = Robot(PlannerParams(diameter=2 * RADIUS), 0)
+    robot.pose = Pose(0.0, 0.0, math.pi / 2)
+    robot.m.add((0, 0))
+    robot.m.mark_blocked((0, 1))
+    mover = Mover(robot, boundary=False)
+    gen = boustrophedon(robot, mover, (0, 0))
+    action = next(gen)
+    assert action == Advance(robot.m.cell_size, "boustrophedon")
+    obs = executor.execute(action)
+    assert isinstance(obs, Bumped)
+    # Contact where the wall is: the centre r short of the north wall (y = 0.54).
+    assert math.isclose(obs.travelled, 0.54 - RADIUS - 0.2, abs_tol=1e-6)
+    assert (0, 1) in robot.m.touched
+    back = gen.send(obs)
+    assert isinstance(back, (Rotate, Advance))

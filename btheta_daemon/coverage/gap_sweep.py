@@ -1,0 +1,244 @@
+"""The final gap sweep (beyond the paper): after the last region, visit the patches the
+robot's own record (SweptMap) says no motion swept, on the free side of the followed
+boundaries (coverage/gaps.py finds them).
+
+Small patches are driven onto from the nearest reachable covered cell; large ones (a region
+M's grid could not reach, e.g. behind a passage narrower than two cells) are covered with
+B-Theta* on a grid laid where the robot is. A patch is only visited when the trip is worth
+it: at most GAP_TRIP_DIAMETERS_PER_CELL diameters of travel per raster cell it holds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from itertools import pairwise
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from btheta_daemon.coverage.boustrophedon import boustrophedon
+from btheta_daemon.coverage.gaps import Gap, find_gaps
+from btheta_daemon.coverage.model_m import Cell, ModelM
+from btheta_daemon.coverage.robot import Behaviour
+from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
+
+if TYPE_CHECKING:
+    from btheta_daemon.coverage.planner import BThetaPlanner
+
+# A gap is visited from a covered cell at most this many cells away from it.
+GAP_ANCHOR_CELLS = 3
+# Gaps of at least this many swept-raster cells (a hundred make one cell of M) are covered
+# as a region of their own rather than by one drive.
+LARGE_GAP_CELLS = 100
+# The most travel (diameters, there and back) a gap is worth per raster cell it holds. A
+# raster cell is d^2 / 100; a paper-sized map is some 3500 cells of M, so one raster cell is
+# about 3e-6 of the area while a diameter is about 1e-3 of a typical path.
+GAP_TRIP_DIAMETERS_PER_CELL = 8.0
+
+
+class GapSweep:
+    """The gap sweep of one planner (it reads and drives through the planner's robot)."""
+
+    def __init__(self, planner: BThetaPlanner) -> None:
+        self.planner = planner
+
+    def run(self, here: Cell) -> Behaviour[None]:
+        """Visit every unswept patch on the free side of the followed boundaries: drive onto
+        small ones; cover large ones (a region M's grid could not reach, e.g. through a
+        passage narrower than two cells) with B-Theta* on a grid laid where the robot is."""
+        robot = self.planner.robot
+        tried: set[tuple[int, int]] = set()
+        # Anchors the robot could not get to: the patch is aimed at from another cell.
+        failed: set[Cell] = set()
+        while True:
+            anchors: dict[Cell, list[tuple[tuple[int, int], Gap]]] = {}
+            reach = sorted(_reachable(robot.m, here) - failed)
+            tree = cKDTree(np.asarray([robot.m.centre(c) for c in reach])) if reach else None
+            for found in find_gaps(robot.swept, robot.loops):
+                key = robot.swept.index(*found.target)
+                if key in tried:
+                    continue
+                aimed = self._anchor(found, reach, tree)
+                if aimed is None:
+                    aimed = self._loop_anchor(found, reach, tree)
+                if aimed is None:
+                    tried.add(key)
+                else:
+                    anchors.setdefault(aimed[0], []).append((key, aimed[1]))
+            if not anchors:
+                return
+            here = yield from self.planner.recentre(here)
+            result = self.planner.search(here, list(anchors))
+            if result is None:
+                return
+            if result.cost > self._budget(gap for _, gap in anchors[result.goal]):
+                # Too far for what is left there: never mind those patches.
+                tried.update(key for key, _ in anchors[result.goal])
+                continue
+            here = yield from self.planner.backtrack(here, result)
+            # One visit per patch, whatever it achieves; when the way there failed, the
+            # patch is aimed at again from another cell.
+            if here == result.goal:
+                tried.update(key for key, _ in anchors[result.goal])
+            else:
+                failed.add(result.goal)
+            for _, gap in anchors.get(here, []):
+                yield from self._visit(here, gap)
+
+    def _budget(self, gaps: Iterable[Gap]) -> float:
+        """The most travel (metres) the patches are worth."""
+        d = self.planner.robot.m.cell_size
+        return GAP_TRIP_DIAMETERS_PER_CELL * d * sum(gap.cells for gap in gaps)
+
+    def _visit(self, here: Cell, gap: Gap) -> Behaviour[None]:
+        """From cell here (its centre), sweep one patch and come back."""
+        robot = self.planner.robot
+        near = self._near(here, gap)
+        large = gap.cells >= LARGE_GAP_CELLS
+        route = self._loop_route(here, gap) if large or not near else None
+        if route is not None:
+            length = sum(math.dist(a, b) for a, b in pairwise([robot.xy, *route]))
+            if 2.0 * length > self._budget([gap]):
+                return
+            robot.stats.gap_visits += 1
+            # Reach the patch along a boundary loop (swept, so free); cover a large one on
+            # a grid of its own, drive onto a small one; come back the same way.
+            yield from robot.follow(route, "backtracking")
+            if large:
+                yield from self._cover_on_new_grid()
+            else:
+                yield from robot.drive_to(gap.target, "boustrophedon")
+                yield from self.planner.mover.return_to(route[-1], robot.xy, "boustrophedon")
+            yield from robot.follow([*route[::-1][1:], robot.m.centre(here)], "backtracking")
+            return
+        if not near:
+            return
+        robot.stats.gap_visits += 1
+        yield from robot.drive_to(gap.target, "boustrophedon")
+        if large:
+            yield from self._cover_on_new_grid()
+        yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
+                                                "boustrophedon")
+
+    def _loop_route(self, here: Cell, gap: Gap) -> list[tuple[float, float]] | None:
+        """A way from cell here into the gap along a followed boundary: from the loop vertex
+        nearest the cell to the vertex nearest the gap, the shorter way round."""
+        robot = self.planner.robot
+        start = robot.m.centre(here)
+        if len(gap.points) == 0:
+            return None
+        gap_tree = cKDTree(gap.points)
+        best: tuple[float, list[tuple[float, float]]] | None = None
+        walks = [(points, True) for points, _ in robot.loops]
+        walks += [(points, False) for points in robot.boundary_paths]
+        for points, cyclic in walks:
+            pts = np.asarray(points)
+            to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
+            u = int(np.argmin(to_cell))
+            if to_cell[u] > robot.m.cell_size:
+                continue
+            to_gap = gap_tree.query(pts, k=1)[0]
+            v = int(np.argmin(to_gap))
+            if to_gap[v] > robot.m.cell_size:
+                continue
+            forward = points[u:v + 1] if u <= v else points[u:] + points[:v + 1]
+            backward = (points[v:u + 1] if v <= u else points[v:] + points[:u + 1])[::-1]
+            if not cyclic:
+                # An open path is only driven along itself.
+                forward = forward if u <= v else backward
+                backward = forward
+            for way in (forward, backward):
+                length = float(sum(math.dist(a, b) for a, b in pairwise(way)))
+                if best is None or length < best[0]:
+                    best = (length, list(way))
+        return best[1] if best is not None else None
+
+    def _cover_on_new_grid(self) -> Behaviour[None]:
+        """B-Theta* on a grid anchored at the robot's position, the floor already swept
+        counting as covered; back to that position at the end."""
+        robot = self.planner.robot
+        old = robot.m
+        swept = robot.swept
+        new = ModelM(old.cell_size, origin=robot.xy, prior=lambda c, h: swept.square_swept(
+            c[0], c[1], h) and swept.disc_swept(c[0], c[1], h))
+        robot.m = new
+        try:
+            for points, mode in robot.loops:
+                if self.planner.params.loop_cells:
+                    mark_obstacle_cells(robot, points, mode)
+            new.add((0, 0))
+            robot.stats.regions += 1
+            robot.stats.starting_points.append(robot.xy)
+            end = yield from boustrophedon(robot, self.planner.mover, (0, 0))
+            end = yield from self.planner.cover(end)
+            if end != (0, 0):
+                home = self.planner.search(end, [(0, 0)])
+                if home is not None:
+                    yield from self.planner.backtrack(end, home)
+            yield from robot.drive_to(new.centre((0, 0)), "backtracking")
+        finally:
+            robot.m = old
+
+    def _anchor(self, gap: Gap, reach: list[Cell], tree: cKDTree | None
+                ) -> tuple[Cell, Gap] | None:
+        """The reachable covered cell nearest to the gap (within GAP_ANCHOR_CELLS cells of
+        it), and the gap aimed at its point nearest to that cell."""
+        m = self.planner.robot.m
+        if tree is None or len(gap.points) == 0:
+            return None
+        gap_tree = cKDTree(gap.points)
+        dist, idx = gap_tree.query(tree.data, k=1)
+        k = int(np.argmin(dist))
+        if dist[k] > GAP_ANCHOR_CELLS * m.cell_size:
+            return None
+        point = (float(gap.points[idx[k], 0]), float(gap.points[idx[k], 1]))
+        return reach[k], Gap(point, gap.cells, gap.points)
+
+    def _near(self, cell: Cell, gap: Gap) -> bool:
+        """Whether the gap has a point within GAP_ANCHOR_CELLS cells of the cell."""
+        m = self.planner.robot.m
+        if len(gap.points) == 0:
+            return False
+        c = np.asarray(m.centre(cell))
+        return bool(np.min(np.hypot(*(gap.points - c).T)) <= GAP_ANCHOR_CELLS * m.cell_size)
+
+    def _loop_anchor(self, gap: Gap, reach: list[Cell], tree: cKDTree | None
+                     ) -> tuple[Cell, Gap] | None:
+        """A reachable covered cell next to a boundary loop that also passes the gap: the
+        region behind a passage M's grid could not enter is reached along that loop."""
+        robot = self.planner.robot
+        size = robot.m.cell_size
+        if tree is None or len(gap.points) == 0:
+            return None
+        gap_tree = cKDTree(gap.points)
+        for points in robot.boundary_paths:
+            pts = np.asarray(points)
+            to_gap, gap_idx = gap_tree.query(pts, k=1)
+            v = int(np.argmin(to_gap))
+            if to_gap[v] > size:
+                continue
+            to_cell, cell_idx = tree.query(pts, k=1)
+            u = int(np.argmin(to_cell))
+            if to_cell[u] > size:
+                continue
+            point = (float(gap.points[gap_idx[v], 0]), float(gap.points[gap_idx[v], 1]))
+            return reach[int(cell_idx[u])], Gap(point, gap.cells, gap.points)
+        return None
+
+
+
+def _reachable(model: ModelM, start: Cell) -> set[Cell]:
+    """The cells of M 8-connected to start through M."""
+    seen = {start}
+    todo = [start]
+    while todo:
+        i, j = todo.pop()
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                nb = (i + di, j + dj)
+                if nb not in seen and nb in model.covered:
+                    seen.add(nb)
+                    todo.append(nb)
+    return seen
