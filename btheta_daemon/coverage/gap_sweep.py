@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from btheta_daemon.coverage.boustrophedon import boustrophedon
-from btheta_daemon.coverage.gaps import Gap, find_gaps
+from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
@@ -43,6 +43,25 @@ class GapSweep:
 
     def __init__(self, planner: BThetaPlanner) -> None:
         self.planner = planner
+        self._sides: SideCache = {}
+        self._arrays: dict[int, np.ndarray] = {}
+        self._trees: dict[int, cKDTree] = {}
+
+    def _tree(self, points: list[tuple[float, float]]) -> cKDTree:
+        """A boundary path's k-d tree, built once."""
+        known = self._trees.get(id(points))
+        if known is None:
+            known = cKDTree(self._array(points))
+            self._trees[id(points)] = known
+        return known
+
+    def _array(self, points: list[tuple[float, float]]) -> np.ndarray:
+        """A boundary path as an array, converted once (the robot keeps the lists)."""
+        known = self._arrays.get(id(points))
+        if known is None:
+            known = np.asarray(points, dtype=float)
+            self._arrays[id(points)] = known
+        return known
 
     def run(self, here: Cell) -> Behaviour[None]:
         """Visit every unswept patch on the free side of the followed boundaries: drive onto
@@ -56,7 +75,7 @@ class GapSweep:
             anchors: dict[Cell, list[tuple[tuple[int, int], Gap]]] = {}
             reach = sorted(_reachable(robot.m, here) - failed)
             tree = cKDTree(np.asarray([robot.m.centre(c) for c in reach])) if reach else None
-            for found in find_gaps(robot.swept, robot.loops):
+            for found in find_gaps(robot.swept, robot.loops, cache=self._sides):
                 key = robot.swept.index(*found.target)
                 if key in tried:
                     continue
@@ -129,20 +148,20 @@ class GapSweep:
         start = robot.m.centre(here)
         if len(gap.points) == 0:
             return None
-        gap_tree = cKDTree(gap.points)
         best: tuple[float, list[tuple[float, float]]] | None = None
         walks = [(points, True) for points, _ in robot.loops]
         walks += [(points, False) for points in robot.boundary_paths]
         for points, cyclic in walks:
-            pts = np.asarray(points)
+            pts = self._array(points)
             to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
             u = int(np.argmin(to_cell))
             if to_cell[u] > robot.m.cell_size:
                 continue
-            to_gap = gap_tree.query(pts, k=1)[0]
-            v = int(np.argmin(to_gap))
-            if to_gap[v] > robot.m.cell_size:
+            to_path, nearest = self._tree(points).query(gap.points, k=1)
+            k = int(np.argmin(to_path))
+            if to_path[k] > robot.m.cell_size:
                 continue
+            v = int(nearest[k])
             forward = points[u:v + 1] if u <= v else points[u:] + points[:v + 1]
             backward = (points[v:u + 1] if v <= u else points[v:] + points[:u + 1])[::-1]
             if not cyclic:
@@ -212,18 +231,17 @@ class GapSweep:
         size = robot.m.cell_size
         if tree is None or len(gap.points) == 0:
             return None
-        gap_tree = cKDTree(gap.points)
         for points in robot.boundary_paths:
-            pts = np.asarray(points)
-            to_gap, gap_idx = gap_tree.query(pts, k=1)
-            v = int(np.argmin(to_gap))
-            if to_gap[v] > size:
+            to_path = self._tree(points).query(gap.points, k=1, distance_upper_bound=size)[0]
+            k = int(np.argmin(to_path))
+            if to_path[k] > size:
                 continue
-            to_cell, cell_idx = tree.query(pts, k=1)
+            to_cell, cell_idx = tree.query(self._array(points), k=1,
+                                           distance_upper_bound=size)
             u = int(np.argmin(to_cell))
             if to_cell[u] > size:
                 continue
-            point = (float(gap.points[gap_idx[v], 0]), float(gap.points[gap_idx[v], 1]))
+            point = (float(gap.points[k, 0]), float(gap.points[k, 1]))
             return reach[int(cell_idx[u])], Gap(point, gap.cells, gap.points)
         return None
 

@@ -36,8 +36,12 @@ def signed_area(points: list[tuple[float, float]]) -> float:
     return float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
-def obstacle_side(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]]
-                  ) -> BoolGrid:
+# Obstacle-side masks already filled, per loop (its id) and raster geometry.
+SideCache = dict[tuple[int, tuple[int, ...], float, float], BoolGrid]
+
+
+def obstacle_side(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
+                  cache: SideCache | None = None) -> BoolGrid:
     """Raster cells on the obstacle side of some closed loop.
 
     LDBM keeps the obstacle on the left, so a counter-clockwise LDBM loop encloses it (an
@@ -48,19 +52,26 @@ def obstacle_side(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], 
     for points, mode in loops:
         if len(points) < 3:
             continue
-        inside = swept.fill_polygon(points)
-        obstacle_inside = (signed_area(points) > 0.0) == (mode == "ldbm")
-        mask |= inside if obstacle_inside else ~inside
+        key = (id(points), swept.grid.shape, swept.x0, swept.y0)
+        side = cache.get(key) if cache is not None else None
+        if side is None:
+            inside = swept.fill_polygon(points)
+            obstacle_inside = (signed_area(points) > 0.0) == (mode == "ldbm")
+            side = inside if obstacle_inside else ~inside
+            if cache is not None:
+                cache[key] = side
+        mask |= side
     return mask
 
 
 def find_gaps(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
-              min_cells: int = 1) -> list[Gap]:
+              min_cells: int = 1, cache: SideCache | None = None) -> list[Gap]:
     """The unswept patches on the free side of every loop, largest first.
 
     Patches touching the raster's edge are unbounded (no loop closes them off) and left out.
+    cache keeps each loop's obstacle side between calls (the loops' lists must outlive it).
     """
-    free = ~swept.grid & ~obstacle_side(swept, loops)
+    free = ~swept.grid & ~obstacle_side(swept, loops, cache)
     labels, count = ndimage.label(free)
     if count == 0:
         return []

@@ -63,16 +63,17 @@ class SweptMap:
         self._ensure(min(x0, x1) - r, min(y0, y1) - r, max(x0, x1) + r, max(y0, y1) + r)
         row0, col0 = self.index(min(x0, x1) - r, min(y0, y1) - r)
         row1, col1 = self.index(max(x0, x1) + r, max(y0, y1) + r)
-        xs = self.x0 + (np.arange(col0, col1 + 1) + 0.5) * self.cell
-        ys = self.y0 + (np.arange(row0, row1 + 1) + 0.5) * self.cell
-        px, py = np.meshgrid(xs, ys)
+        # Offsets from the segment's start, broadcast row (y) against column (x).
+        px = (self.x0 + (np.arange(col0, col1 + 1) + 0.5) * self.cell - x0)[None, :]
+        py = (self.y0 + (np.arange(row0, row1 + 1) + 0.5) * self.cell - y0)[:, None]
         ax, ay = x1 - x0, y1 - y0
         length2 = ax * ax + ay * ay
-        if length2 > 0.0:
-            u = np.clip(((px - x0) * ax + (py - y0) * ay) / length2, 0.0, 1.0)
-        else:
-            u = np.zeros_like(px)
-        inside = np.hypot(px - (x0 + u * ax), py - (y0 + u * ay)) <= r - RIM_MARGIN
+        # A segment of length 0 is a disc: u = 0.
+        scale = 1.0 / length2 if length2 > 0.0 else 0.0
+        u = np.clip((px * ax + py * ay) * scale, 0.0, 1.0)
+        dx, dy = px - u * ax, py - u * ay
+        limit = r - RIM_MARGIN
+        inside = dx * dx + dy * dy <= limit * limit
         self.grid[row0:row1 + 1, col0:col1 + 1] |= inside
 
     def is_swept(self, x: float, y: float) -> bool:
