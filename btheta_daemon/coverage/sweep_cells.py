@@ -24,7 +24,7 @@ POLYGON_BLOCK = 1 << 20
 
 def mark_swept_cells(robot: Robot) -> int:
     """Add to M every cell near the new boundary sweep whose whole square the robot's own
-    record (SweptMap) shows swept, and the disc centred in it too (with half a raster cell
+    record (SweptMap) shows swept, and the disc centred in it too (with a raster cell
     to spare, so that its centre is a valid position); returns how many. Consumes
     robot.boundary_segments."""
     segs = robot.boundary_segments

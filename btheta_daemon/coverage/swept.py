@@ -91,11 +91,12 @@ class SweptMap:
         return bool(self.grid[r0:r1 + 1, c0:c1 + 1].all())
 
     def disc_swept(self, cx: float, cy: float, radius: float) -> bool:
-        """True when every raster cell centred within radius plus half a raster cell of the
+        """True when every raster cell centred within radius plus one raster cell of the
         point is swept: then the disc of that radius there lies inside floor the robot's
-        disc swept (a raster cell counts as swept when its centre was, so without the extra
-        half cell the disc could reach a little beyond, into the wall the robot touched)."""
-        reach = radius + 0.5 * self.cell
+        disc swept. The raster only samples cell centres: with less than a whole cell to
+        spare, the row of centres just beyond the disc's rim may lie inside the wall the
+        robot touched, out of the test's reach, and a disc 1 cm into the wall would pass."""
+        reach = radius + self.cell
         r0, c0 = self.index(cx - reach, cy - reach)
         r1, c1 = self.index(cx + reach, cy + reach)
         rows, cols = self.grid.shape
