@@ -27,7 +27,6 @@ from mcap.records import (
     Footer,
     Header,
     McapRecord,
-    MessageIndex,
     Metadata,
     MetadataIndex,
     Schema,
@@ -40,6 +39,8 @@ MAGIC = bytes((137, 77, 67, 65, 80, 48, 13, 10))  # MCAP spec: "\x89MCAP0\r\n"
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_FIELDS = _MESSAGE_HEAD.size - 9  # record length less the data
 _FOOTER_HEAD = struct.Struct("<BQQQ")
+# Message index record head: opcode, record length, channel id, byte length of the entries.
+_INDEX_HEAD = struct.Struct("<BQHI")
 _FOOTER_FIELDS = 8 + 8 + 4  # summary start, summary offset start, summary CRC
 
 
@@ -55,6 +56,13 @@ def _record_bytes(*records: McapRecord) -> bytes:
     return _take(builder)
 
 
+def _message_index(channel_id: int, entries: list[int]) -> bytes:
+    """A MessageIndex record (what mcap.records.MessageIndex.write writes) in one pack."""
+    size = 8 * len(entries)
+    return (_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 2 + 4 + size, channel_id, size)
+            + struct.pack(f"<{len(entries)}Q", *entries))
+
+
 class ChunkedMcapWriter:
     """Writes one MCAP file to a binary stream; the caller owns (and closes) the stream."""
 
@@ -65,7 +73,7 @@ class ChunkedMcapWriter:
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk = bytearray()  # uncompressed records of the open chunk
-        self._index: dict[int, list[tuple[int, int]]] = {}  # channel -> (time, offset)
+        self._index: dict[int, list[int]] = {}  # channel -> time, offset, time, offset...
         self._chunk_start = 0
         self._chunk_end = 0
         self._chunk_messages = 0
@@ -121,7 +129,7 @@ class ChunkedMcapWriter:
         index = self._index.get(channel_id)
         if index is None:
             index = self._index[channel_id] = []
-        index.append((log_time, len(chunk)))
+        index += (log_time, len(chunk))
         counts = self._counts
         counts[channel_id] = counts.get(channel_id, 0) + 1
         self._messages += 1
@@ -152,12 +160,15 @@ class ChunkedMcapWriter:
                                      uncompressed_size=len(raw)))
         stream.write(record)
         index_offset = chunk_offset + len(record)
-        builder = RecordBuilder()
+        parts: list[bytes] = []
         offsets: dict[int, int] = {}
+        position = index_offset
         for channel_id, entries in self._index.items():
-            offsets[channel_id] = index_offset + builder.count
-            MessageIndex(channel_id=channel_id, records=entries).write(builder)
-        indexes = _take(builder)
+            offsets[channel_id] = position
+            part = _message_index(channel_id, entries)
+            parts.append(part)
+            position += len(part)
+        indexes = b"".join(parts)
         stream.write(indexes)
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=self._chunk_start, message_end_time=self._chunk_end,

@@ -56,6 +56,10 @@ SAFE_RETRY = 0.5
 # (measured by tools/bench_loop.py). 1 ms bounds that wait; the cost is a little more
 # switching overhead in the planner thread.
 GIL_SWITCH_INTERVAL = 0.001
+# In lockstep the reader yields to the loop at least every this many frames (and on every
+# frame that hands the planner an observation or raises a safety event): 16 frames are
+# 240 ms of simulated time but only a few ms of wall time at --speed max.
+LOCKSTEP_YIELD_EVERY = 16
 
 
 @dataclass
@@ -112,6 +116,7 @@ class Daemon:
         self._next_status = 0.0
         self._next_model = MODEL_EVERY
         self._safe_sent = -SAFE_RETRY
+        self._since_yield = 0
         self.finished = False
         connection.on_sent = self._on_sent
 
@@ -310,7 +315,20 @@ class Daemon:
         if self._tick_times is not None:
             self._tick_times.append(time.perf_counter() - start)
         if self.lockstep:
-            await asyncio.sleep(0)  # let the planner, control and signal handlers run
+            await self._lockstep_yield(bool(tick.events))
+
+    async def _lockstep_yield(self, urgent: bool) -> None:
+        """Let the other tasks run: at once when the planner is not parked on its pending
+        observation (it has one, or is between actions), on a safety event or a stop;
+        otherwise every LOCKSTEP_YIELD_EVERY frames (control, signals, the link watch).
+        A loop pass per frame costs more than the frame's own work at --speed max."""
+        self._since_yield += 1
+        pending = self._pending
+        parked = pending is not None and not pending.done()
+        stopping = self._stop is not None and self._stop.done()
+        if urgent or not parked or stopping or self._since_yield >= LOCKSTEP_YIELD_EVERY:
+            self._since_yield = 0
+            await asyncio.sleep(0)
 
     def _on_events(self, now: float, events: tuple[SafetyEvent, ...]) -> None:
         self._events.extend(events)

@@ -12,9 +12,10 @@ real frame hidden inside garbage is never skipped.
 from __future__ import annotations
 
 import struct
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import cache
+from operator import itemgetter
 from typing import Final
 
 from btheta_daemon.oi.errors import StreamListError
@@ -92,6 +93,15 @@ def encode_stream_frame(ids: Iterable[int], values: Mapping[int, int],
     return body[:-1] + bytes((checksum,))
 
 
+def _byte_getter(offsets: tuple[int, ...]
+                 ) -> Callable[[bytes | bytearray | memoryview], tuple[int, ...]]:
+    """A function returning the bytes at these offsets as a tuple (itemgetter, any length)."""
+    if len(offsets) == 1:
+        only = offsets[0]
+        return lambda data: (data[only],)
+    return itemgetter(*offsets)
+
+
 @dataclass(frozen=True, slots=True)
 class StreamStats:
     """Counters: good frames, frames failing only the checksum, false starts, bytes dropped.
@@ -112,6 +122,10 @@ class StreamParser:
     def __init__(self, ids: Iterable[int], model: RobotModel = "create2") -> None:
         self._layout = frame_layout(tuple(ids), model)
         self._model: RobotModel = model
+        # The id bytes of a frame, read at their offsets in one call, and what they must be.
+        offsets = self._layout.id_offsets
+        self._ids = _byte_getter(tuple(off for off, _ in offsets))
+        self._expected = tuple(rid for _, rid in offsets)
         self._buf = bytearray()
         self._frames = 0
         self._checksum_errors = 0
@@ -142,12 +156,17 @@ class StreamParser:
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[SensorFrame]:
         """Frames completed by these bytes, oldest first; garbage is counted, never raised."""
+        lay = self._layout
+        if not self._buf and len(data) == lay.size and self._whole(data):
+            # The usual read: exactly one good frame and nothing held back.
+            self._frames += 1
+            return [SensorFrame(dict(zip(lay.members, lay.data.unpack(data), strict=True)),
+                                self._model)]
         buf = self._buf
         buf += data
         frames: list[SensorFrame] = []
-        lay = self._layout
-        n, size, offsets = lay.n, lay.size, lay.id_offsets
-        unpack, members, model = lay.data.unpack_from, lay.members, self._model
+        n, size = lay.n, lay.size
+        unpack, members, model = lay.data.unpack, lay.members, self._model
         end = len(buf)
         pos = 0
         while True:
@@ -165,19 +184,24 @@ class StreamParser:
                 continue
             if start + size > end:
                 break
-            if not all(buf[start + off] == rid for off, rid in offsets):
+            frame = buf[start:start + size]
+            if self._ids(frame) != self._expected:
                 pos = self._false_start(start)
                 continue
-            if sum(buf[start:start + size]) & 0xFF:
+            if sum(frame) & 0xFF:
                 self._checksum_errors += 1
                 pos = self._false_start(start)
                 continue
-            frames.append(SensorFrame(dict(zip(members, unpack(buf, start), strict=True)),
-                                      model))
+            frames.append(SensorFrame(dict(zip(members, unpack(frame), strict=True)), model))
             pos = start + size
         del buf[:pos]
         self._frames += len(frames)
         return frames
+
+    def _whole(self, data: bytes | bytearray | memoryview) -> bool:
+        """True if data (one frame's length) is exactly one good frame."""
+        return (data[0] == HEADER and data[1] == self._layout.n
+                and self._ids(data) == self._expected and not sum(data) & 0xFF)
 
     def _false_start(self, start: int) -> int:
         """Count a header that began no frame; resume the search one byte after it."""

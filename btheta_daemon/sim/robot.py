@@ -58,6 +58,9 @@ CREATE2_BANNER = (
     b"\r\n"
 )
 
+# Byte strings whose decoded commands are kept (a run sends a few hundred distinct ones).
+DECODED_LIMIT = 1024
+
 TickHook = Callable[["SimRobot"], None]
 
 
@@ -83,6 +86,7 @@ class SimRobot:
         self._link_faults = LinkFaults(self.faults, random.Random(seed + 1))
         self._uart = UartTx(self.spec.baud, TICK, self._link_faults.apply)
         self._decoder = CommandDecoder(model)
+        self._decoded: dict[bytes, tuple[Command, ...]] = {}
         self.body = Body(world, self._clearance, self.spec, self.faults, self._rng, pose)
         self._time = 0.0
         self._ticks = 0  # standard 15 ms ticks run
@@ -171,9 +175,25 @@ class SimRobot:
         """Bytes the robot's serial port received; commands are obeyed at once."""
         if not self._link_alive or self.silent:
             return
-        for command in self._decoder.feed(data):
+        for command in self._decode(data):
             self._last_command = self._time
             self._obey(command)
+
+    def _decode(self, data: bytes) -> tuple[Command, ...]:
+        # A controller sends the same few byte strings frame after frame (Drive Direct at
+        # the current speeds): whole commands are decoded once (commands are immutable).
+        if self._decoder.pending:  # the end of a command split across writes
+            return tuple(self._decoder.feed(data))
+        key = bytes(data)
+        commands = self._decoded.get(key)
+        if commands is not None:
+            return commands
+        commands = tuple(self._decoder.feed(data))
+        if not self._decoder.pending:
+            if len(self._decoded) >= DECODED_LIMIT:
+                self._decoded.clear()
+            self._decoded[key] = commands
+        return commands
 
     def advance(self, dt: float = TICK) -> None:
         """Run one OI cycle of dt seconds (the OI's 15 ms by default)."""

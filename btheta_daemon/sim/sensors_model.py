@@ -31,6 +31,9 @@ IR_RANGE = 0.25
 IR_BIT_DISTANCE = 0.05
 # Wall signal (27) range 0..1023 (spec p. 28): the right sensor's signal scaled down.
 WALL_SIGNAL_DIVISOR = 4
+# Margin (pixels) of a ray's bounding box beyond its end: the cell walk accumulates
+# rounding of ~1e-14 px; anything much larger than that and far below a pixel will do.
+BOX_SLACK = 1e-6
 # Cliff sensors, in packet order 9..12 (left, front left, front right, right): angle from
 # the heading and distance from the centre, m; they look down just inside the bumper.
 CLIFF_SENSORS = tuple((math.radians(a), 0.14) for a in (60.0, 20.0, -20.0, -60.0))
@@ -72,8 +75,16 @@ class IrCaster:
         self._lower_bound = lower_bound_px
         # One occupied pixel of padding all round (outside the image is occupied): a ray that
         # starts inside the image stops on it at the latest, so the walk needs no bounds test.
-        self._occ: list[list[bool]] = np.pad(world.occupied, 1, constant_values=True).tolist()
+        padded = np.pad(world.occupied, 1, constant_values=True)
+        self._occ: list[list[bool]] = padded.tolist()
         self._w, self._h = world.width_px, world.height_px
+        # Occupied pixels in padded rows < i, columns < j, at i * (width + 3) + j: the count
+        # in any box in four lookups, so a ray whose whole bounding box is free is a miss
+        # without the walk.
+        counts = np.zeros((padded.shape[0] + 1, padded.shape[1] + 1), dtype=np.int64)
+        counts[1:, 1:] = padded.cumsum(axis=0).cumsum(axis=1)
+        self._stride = counts.shape[1]
+        self._counts: list[int] = counts.ravel().tolist()
         self._ox, self._oy = world.origin
         self._res = world.resolution
         self._last_pose: tuple[float, float, float] | None = None
@@ -90,6 +101,11 @@ class IrCaster:
             return 0.0
         limit = max_range / res
         if self._lower_bound is not None and self._lower_bound(u, v) >= limit:
+            return math.inf
+        # Every pixel the walk can enter at t <= limit holds a point of the ray up to the
+        # limit (a hair beyond, for the walk's rounding): none occupied, no hit.
+        reach = limit + BOX_SLACK
+        if self._box_free(ix, iy, u + reach * dx, v + reach * dy, dx >= 0.0, dy >= 0.0):
             return math.inf
         step_x, next_x, delta_x = _axis(u, ix, dx)
         step_y, next_y, delta_y = _axis(v, iy, dy)
@@ -108,6 +124,25 @@ class IrCaster:
                 return math.inf
             if occ[iy][ix]:
                 return t * res
+
+    def _box_free(self, ix: int, iy: int, eu: float, ev: float, east: bool,
+                  north: bool) -> bool:
+        """True if no pixel from (ix, iy) to the one holding (eu, ev), give or take
+        BOX_SLACK, is occupied (False also when the box leaves the padded grid)."""
+        if east:
+            j0, j1 = ix, math.floor(eu + BOX_SLACK)
+        else:
+            j0, j1 = math.floor(eu - BOX_SLACK), ix
+        if north:
+            i0, i1 = iy, math.floor(ev + BOX_SLACK)
+        else:
+            i0, i1 = math.floor(ev - BOX_SLACK), iy
+        if j0 < -1 or j1 > self._w or i0 < -1 or i1 > self._h:
+            return False
+        counts, stride = self._counts, self._stride
+        top, bottom = (i1 + 2) * stride, (i0 + 1) * stride
+        return not (counts[top + j1 + 2] - counts[bottom + j1 + 2]
+                    - counts[top + j0 + 1] + counts[bottom + j0 + 1])
 
     def read(self, x: float, y: float, theta: float, angle: float, rim: float) -> IrReading:
         """What an IR sensor on the rim (radius rim) looking along theta + angle reads."""
