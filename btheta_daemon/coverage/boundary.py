@@ -13,7 +13,8 @@ right on a front hit". With touch alone, each step is therefore:
   only where the last contacts agree on a straight edge, else a short step, so that a wall
   receding behind a small convex step (a staircase edge of a rotated obstacle) is touched
   again before the robot has left much of the floor beside it unswept;
-- a bump before any progress means the wall turns towards the robot: turn away one step;
+- a bump before any progress means the wall turns towards the robot: turn away, a degree
+  first and doubling up to one step, so that the drive that moves is close to the wall;
 - a drive that ends without a bump lost the wall: turn one step towards it and drive r;
   if that misses too (a convex corner), circle the last contact point, aiming just inside
   the circle of radius r around it so that the next drive ends on the corner.
@@ -36,6 +37,7 @@ from btheta_daemon.coverage.boundary_probe import (
     far_side,
     most_inward_tangent,
     ray_exit,
+    tangent_bound,
 )
 from btheta_daemon.coverage.robot import Behaviour, Robot
 from btheta_daemon.coverage.sweep_cells import loop_is_consistent
@@ -44,8 +46,17 @@ from btheta_daemon.pose import wrap_angle
 __all__ = ["FRONT_HALF_ANGLE", "BoundaryFollower", "BoundaryMode", "choose_mode",
            "most_inward_tangent", "side_cell"]
 
-# The chord between two contacts is trusted as the tangent when at least this many radii.
-MIN_CHORD_RADII = 0.2
+# The chord between two contacts is trusted as the tangent when at least this many radii
+# (both contacts lie on the curve the centre follows, exactly by odometry in the ideal
+# executor; 8 mm keeps the chord of two short steps usable).
+MIN_CHORD_RADII = 0.05
+# The edge counts as straight (drives of SURE_STEP) after this many radii of contacts in a
+# row whose chords agreed with the tangent.
+STRAIGHT_RADII = 2.0
+# First outward turn (radians) of the probes after a drive bumped before moving; it doubles
+# with every further probe up to the turn step. A tangent from a chord is off by less than
+# a degree mostly, and the drive then stands off the wall by at most this angle's sine.
+FINE_TURN = math.radians(1.0)
 # Fraction of the tangent angle to the circle around the last contact used when circling
 # it: < 1 aims inside the circle so that the drive ends in contact.
 PIVOT_AIM = 0.9
@@ -54,22 +65,18 @@ MAX_EXTRAPOLATION = math.radians(30.0)
 # Drive length along the tangent, in radii, while the edge is not known straight (rounding
 # a corner, or along a jagged edge). The floor a drive leaves unswept past a convex step
 # grows with its length: at 0.5 r a 300 px paper map kept ~0.5 % of its area unswept in
-# slivers beside staircase edges, at 0.15 r ~0.1 % (measured with btheta bench).
+# slivers beside staircase edges, at 0.15 r ~0.06 % (measured with btheta bench).
 CORNER_STEP = 0.15
-# Drive length along the tangent, in radii, where the last two contacts agree on a
-# straight edge (Algorithm 1's step of r).
-SURE_STEP = 1.0
+# Drive length along the tangent, in radii, along an edge known straight. Algorithm 1's
+# step of r overshoots a convex corner by up to r: beside a passage a few cm wider than
+# the robot the far wall then catches the disc before it has circled the corner.
+SURE_STEP = 0.5
 # The seek after a drive along the wall goes this many times the distance after which it
 # should meet the wall again, within [SEEK_MIN, 1] radii.
 SEEK_SLACK = 2.0
 SEEK_MIN = 0.15
 # Outward error (radians) assumed for a tangent taken from a chord between two contacts.
 CHORD_ERROR = math.radians(0.5)
-# Probing turns grow (doubling, up to this many turn steps) after every PROBES_PER_GROWTH
-# probes that found the wall: a concave corner is found in a few probes, at the price of a
-# tangent that may lie up to the last step outwards.
-MAX_PROBE_GROWTH = 1
-PROBES_PER_GROWTH = 4
 # A circling drive ends this many radii from the point it circles: far enough to meet the
 # corner it aims at, not so far that it reaches across a passage to another obstacle.
 PIVOT_REACH_RADII = 1.3
@@ -105,6 +112,8 @@ class _Trace:
     out_length: float = 0.0
     # Probes that bumped before moving since the last contact.
     probes: int = 0
+    # Travel along contacts in a row whose chords agreed with the tangent (a straight edge).
+    straight: float = 0.0
     # After a far-side contact without progress: the bump that started the squeeze towards
     # the wall (heading, side, tangent then), how far it has turned, and whether a squeeze
     # at this contact already failed (the passage is closed: the old way round applies).
@@ -178,7 +187,8 @@ class BoundaryFollower:
     def _next_motion(self) -> tuple[float, float]:
         t, s = self.trace, self.sign
         if t.seeks == 0:
-            sure = not t.cornering and t.error <= CHORD_ERROR
+            sure = (not t.cornering and t.error <= CHORD_ERROR
+                    and t.straight >= STRAIGHT_RADII * self.step)
             return t.tangent - s * self.bias, self.step * (SURE_STEP if sure else CORNER_STEP)
         if t.seeks == 1 and not t.cornering:
             # Twice the turn step: the tangent may lie up to a step outwards of the wall.
@@ -230,19 +240,23 @@ class BoundaryFollower:
             if moved <= NO_PROGRESS:
                 # Algorithm 1's "turn while the sensor finds the obstacle": the drive along
                 # the tangent estimate went into the wall, so the tangent lies further out:
-                # at least a step, and at least as far as the bumper that closed allows
+                # a degree first, doubling with every probe up to the turn step (a chord's
+                # tangent is off by little), and at least as far as the bumper allows
                 # (a front or far-side contact lies more than a right angle round). A
                 # far-side contact here means a passage too narrow to probe through:
                 # turning on out of it is the boundary's way round (a dead end).
                 t.probes += 1
-                step = self.turn * min(MAX_PROBE_GROWTH, 2 ** (t.probes // PROBES_PER_GROWTH))
-                least = most_inward_tangent(heading, obs.side, s, self.turn)
+                t.straight = 0.0
+                step = min(self.turn, FINE_TURN * 2 ** (t.probes - 1))
+                least = tangent_bound(heading, obs.side, s)
                 out = max(step, s * wrap_angle(t.tangent - least))
                 t.error = max(t.error, step)
                 return self._turn(wrap_angle(t.tangent - s * out))
-            if obs.side == far_side(s):
-                # Something on the far side after some progress: lean towards the wall.
-                return self._turn(wrap_angle(heading + s * self.turn))
+        if obs.side == far_side(s):
+            # Something on the far side after some progress (a passage, or a corner of one
+            # met while circling): lean towards the wall, keeping the boundary followed
+            # on its side; turning out of the passage is for when the squeeze fails.
+            return self._turn(wrap_angle(heading + s * self.turn))
         here = self.robot.xy
         chord = math.dist(t.contact, here)
         # One free drive since the last contact and then this one: both lie on the curve
@@ -257,13 +271,16 @@ class BoundaryFollower:
             t.tangent = wrap_angle(direction + turn)
             t.error = CHORD_ERROR
             t.cornering = abs(turn) > self.turn
+            t.straight = 0.0 if t.cornering else t.straight + chord
         elif t.seeks >= 2 and obs.side != "front":
+            t.straight = 0.0
             # Circling a corner point and meeting it: the contact is most likely that point,
             # so the tangent is square to the line to it. Start probing a step inwards of
             # that, within what the bumper allows.
             t.tangent = self._corner_tangent(heading, obs.side, here)
             t.error = self.turn
         else:
+            t.straight = 0.0
             t.tangent = most_inward_tangent(heading, obs.side, s, self.turn)
             t.error = self.turn
             t.cornering = t.seeks >= 2 or (t.seeks == 1 and t.cornering)

@@ -46,6 +46,16 @@ def most_inward_tangent(heading: float, side: BumpSide, sign: int, turn: float) 
     return wrap_angle(bound - sign * math.pi / 2)
 
 
+def tangent_bound(heading: float, side: BumpSide, sign: int) -> float:
+    """The boundary tangent furthest towards the wall that the bump allows, exactly: a
+    drive at heading that bumps before moving has the tangent at least this far out."""
+    if side == "front":
+        return wrap_angle(heading - sign * (math.pi / 2 - FRONT_HALF_ANGLE))
+    if side == far_side(sign):
+        return wrap_angle(heading - sign * (math.pi / 2 + FRONT_HALF_ANGLE))
+    return heading
+
+
 def corner_tangent(heading: float, side: BumpSide, sign: int, turn: float,
                    towards: float) -> float:
     """The tangent after circling a corner point and meeting it: square to the direction

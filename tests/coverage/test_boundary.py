@@ -10,6 +10,7 @@ import pytest
 
 from btheta_daemon.coverage.actions import Advance, Bumped
 from btheta_daemon.coverage.boundary import choose_mode, most_inward_tangent, side_cell
+from btheta_daemon.coverage.boundary_probe import tangent_bound
 from btheta_daemon.coverage.model_m import ModelM
 from btheta_daemon.pose import Pose
 from btheta_daemon.sim.geometry import Clearance
@@ -159,3 +160,15 @@ def _band_mask(world: WorldMap, shape: tuple[int, int],
     dx = np.maximum(np.maximum(box[0] - px, px - box[2]), 0.0)
     dy = np.maximum(np.maximum(box[1] - py, py - box[3]), 0.0)
     return np.hypot(dx, dy) <= width  # type: ignore[no-any-return]
+
+
+def test_tangent_bound_is_exact_for_a_drive_that_did_not_move() -> None:
+    north = math.pi / 2
+    # LDBM: a wall-side (left) contact leaves the tangent anywhere out of the heading.
+    assert tangent_bound(north, "left", 1) == pytest.approx(north)
+    # A front contact: at least 75 degrees out; a far-side one at least 105.
+    assert tangent_bound(north, "front", 1) == pytest.approx(math.radians(15))
+    assert tangent_bound(north, "right", 1) == pytest.approx(math.radians(-15))
+    # RDBM mirrors it.
+    assert tangent_bound(north, "front", -1) == pytest.approx(math.radians(165))
+    assert tangent_bound(north, "right", -1) == pytest.approx(north)
