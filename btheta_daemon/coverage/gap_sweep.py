@@ -32,6 +32,10 @@ GAP_ANCHOR_CELLS = 3
 # Gaps of at least this many swept-raster cells (a hundred make one cell of M) are covered
 # as a region of their own rather than by one drive.
 LARGE_GAP_CELLS = 100
+# Ways in tried for a large gap that the first could not enter.
+LARGE_GAP_TRIES = 4
+# A large gap counts as entered when its cover swept at least this share of it.
+ENTERED_SHARE = 0.5
 # The most travel (diameters, there and back) a gap is worth per raster cell it holds. A
 # raster cell is d^2 / 100; a paper-sized map is some 3500 cells of M, so one raster cell is
 # about 3e-6 of the area while a diameter is about 1e-3 of a typical path.
@@ -112,43 +116,61 @@ class GapSweep:
         return GAP_TRIP_DIAMETERS_PER_CELL * d * sum(gap.cells for gap in gaps)
 
     def _visit(self, here: Cell, gap: Gap) -> Behaviour[None]:
-        """From cell here (its centre), sweep one patch and come back."""
+        """From cell here (its centre), sweep one patch and come back: straight from here
+        when it is near, else (or when a large one could not be entered from here) along
+        followed boundaries, trying the nearest ways in first."""
         robot = self.planner.robot
         near = self._near(here, gap)
         large = gap.cells >= LARGE_GAP_CELLS
-        route = self._loop_route(here, gap) if large or not near else None
-        if route is not None:
-            length = sum(math.dist(a, b) for a, b in pairwise([robot.xy, *route]))
-            if 2.0 * length > self._budget([gap]):
+        if near:
+            robot.stats.gap_visits += 1
+            entered = yield from self._enter(gap, large)
+            yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
+                                                    "boustrophedon")
+            if entered or not large:
+                return
+        spent = 0.0
+        for length, route in self._loop_routes(here, gap)[:LARGE_GAP_TRIES]:
+            spent += 2.0 * length
+            if spent > self._budget([gap]):
                 return
             robot.stats.gap_visits += 1
-            # Reach the patch along a boundary loop (swept, so free); cover a large one on
-            # a grid of its own, drive onto a small one; come back the same way.
+            # Reach the patch along a boundary (swept, so free) and drive onto it; come
+            # back the same way.
             yield from robot.follow(route, "backtracking")
-            if large:
-                yield from self._cover_on_new_grid()
-            else:
-                yield from robot.drive_to(gap.target, "boustrophedon")
-                yield from self.planner.mover.return_to(route[-1], robot.xy, "boustrophedon")
+            entered = yield from self._enter(gap, large)
+            yield from self.planner.mover.return_to(route[-1], robot.xy, "boustrophedon")
             yield from robot.follow([*route[::-1][1:], robot.m.centre(here)], "backtracking")
-            return
-        if not near:
-            return
-        robot.stats.gap_visits += 1
-        yield from robot.drive_to(gap.target, "boustrophedon")
-        if large:
-            yield from self._cover_on_new_grid()
-        yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
-                                                "boustrophedon")
+            if entered or not large:
+                return
 
-    def _loop_route(self, here: Cell, gap: Gap) -> list[tuple[float, float]] | None:
-        """A way from cell here into the gap along a followed boundary: from the loop vertex
-        nearest the cell to the vertex nearest the gap, the shorter way round."""
+    def _enter(self, gap: Gap, large: bool) -> Behaviour[bool]:
+        """Drive onto the patch; cover a large one on a grid of its own laid where the
+        drive ended. False when that swept less than ENTERED_SHARE of a large patch: the
+        way in was a passage too narrow for the disc, try another."""
+        robot = self.planner.robot
+        yield from robot.drive_to(gap.target, "boustrophedon")
+        if not large:
+            return True
+        yield from self._cover_on_new_grid()
+        return self._swept_share(gap) >= ENTERED_SHARE
+
+    def _swept_share(self, gap: Gap) -> float:
+        """The fraction of the patch's raster points swept by now."""
+        swept = self.planner.robot.swept
+        rows = np.floor((gap.points[:, 1] - swept.y0) / swept.cell).astype(int)
+        cols = np.floor((gap.points[:, 0] - swept.x0) / swept.cell).astype(int)
+        return float(np.mean(swept.grid[rows, cols])) if len(rows) else 1.0
+
+    def _loop_routes(self, here: Cell, gap: Gap) -> list[tuple[float, list[tuple[float, float]]]]:
+        """Ways from cell here into the gap along followed boundaries, shortest first (one
+        per boundary): from the vertex nearest the cell to the vertex nearest the gap, the
+        shorter way round, with its length."""
         robot = self.planner.robot
         start = robot.m.centre(here)
         if len(gap.points) == 0:
-            return None
-        best: tuple[float, list[tuple[float, float]]] | None = None
+            return []
+        routes: list[tuple[float, list[tuple[float, float]]]] = []
         walks = [(points, True) for points, _ in robot.loops]
         walks += [(points, False) for points in robot.boundary_paths]
         for points, cyclic in walks:
@@ -168,11 +190,15 @@ class GapSweep:
                 # An open path is only driven along itself.
                 forward = forward if u <= v else backward
                 backward = forward
+            best: tuple[float, list[tuple[float, float]]] | None = None
             for way in (forward, backward):
-                length = float(sum(math.dist(a, b) for a, b in pairwise(way)))
+                length = float(sum(math.dist(a, b) for a, b in pairwise([start, *way])))
                 if best is None or length < best[0]:
                     best = (length, list(way))
-        return best[1] if best is not None else None
+            if best is not None:
+                routes.append(best)
+        routes.sort(key=lambda item: item[0])
+        return routes
 
     def _cover_on_new_grid(self) -> Behaviour[None]:
         """B-Theta* on a grid anchored at the robot's position, the floor already swept

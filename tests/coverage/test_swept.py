@@ -17,7 +17,8 @@ def test_a_cell_against_the_wall_is_not_taken_for_a_valid_centre() -> None:
     assert swept.square_swept(1.5, near, D / 2)
     assert not swept.disc_swept(1.5, near, D / 2)
     swept.sweep(0.0, D, 3.0, D)
-    assert swept.disc_swept(1.5, D / 2 + 0.5 * D, D / 2)
+    swept.sweep(0.0, 1.5 * D, 3.0, 1.5 * D)
+    assert swept.disc_swept(1.5, D, D / 2)
 
 
 def test_disc_swept_needs_every_cell_of_the_disc() -> None:
