@@ -114,12 +114,6 @@ class ChunkedMcapWriter:
     def add_message(self, channel_id: int, log_time: int, data: bytes) -> None:
         """One message (sequence 0, publish time = log time) into the open chunk."""
         chunk = self._chunk
-        if self._messages == 0:
-            self._start = self._end = log_time
-        elif log_time < self._start:
-            self._start = log_time
-        elif log_time > self._end:
-            self._end = log_time
         if self._chunk_messages == 0:
             self._chunk_start = self._chunk_end = log_time
         elif log_time < self._chunk_start:
@@ -130,9 +124,6 @@ class ChunkedMcapWriter:
         if index is None:
             index = self._index[channel_id] = []
         index += (log_time, len(chunk))
-        counts = self._counts
-        counts[channel_id] = counts.get(channel_id, 0) + 1
-        self._messages += 1
         self._chunk_messages += 1
         chunk += _MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIELDS + len(data), channel_id,
                                     0, log_time, log_time)
@@ -148,6 +139,16 @@ class ChunkedMcapWriter:
         """Write the open chunk and its message indexes (a chunk without messages waits)."""
         if self._chunk_messages == 0:
             return
+        # The file's statistics, gathered per chunk rather than per message.
+        if self._messages == 0:
+            self._start, self._end = self._chunk_start, self._chunk_end
+        else:
+            self._start = min(self._start, self._chunk_start)
+            self._end = max(self._end, self._chunk_end)
+        self._messages += self._chunk_messages
+        counts = self._counts
+        for channel_id, entries in self._index.items():
+            counts[channel_id] = counts.get(channel_id, 0) + len(entries) // 2
         self._chunk_count += 1
         raw = bytes(self._chunk)
         data = zstandard.compress(raw) if self._compression else raw

@@ -154,6 +154,7 @@ class McapLog:
         self._sensors: dict[tuple[int, ...], messages.SensorsEncoder] = {}
         self._poses: dict[str, messages.PoseEncoder] = {}
         self._truth = messages.PoseEncoder("map")
+        self._odom = messages.PoseEncoder("odom")
         self._commands = messages.CommandEncoder()
         self._part = 0
         self._file: _File | None = self._open(0)
@@ -212,6 +213,31 @@ class McapLog:
         if encoder is None:
             encoder = self._sensors[keys] = messages.SensorsEncoder(keys, self._names)
         self.write_json(TOPIC_SENSORS, t, encoder.encode(t, values), "btheta.OiSensors")
+
+    def frame(self, t: float, values: Mapping[int, int], pose: tuple[float, float, float],
+              truth: tuple[float, float, float] | None = None) -> None:
+        """One stream frame's records at once (the hot path): sensors(t, values),
+        pose(t, *pose) and, in a simulation, ground_truth(t, *truth)."""
+        file = self._live()
+        ns = messages.time_ns(t)
+        keys = tuple(values)
+        encoder = self._sensors.get(keys)
+        if encoder is None:
+            encoder = self._sensors[keys] = messages.SensorsEncoder(keys, self._names)
+        add, channel = file.writer.add_message, file.channel
+        try:
+            add(channel(TOPIC_SENSORS, "btheta.OiSensors"), ns, encoder.encode_at(ns, t, values))
+            add(channel(TOPIC_POSE, "foxglove.PoseInFrame"), ns,
+                self._odom.encode_at(ns, t, *pose))
+            self.message_count += 2
+            if truth is not None:
+                add(channel(TOPIC_GROUND_TRUTH, "foxglove.PoseInFrame"), ns,
+                    self._truth.encode_at(ns, t, *truth))
+                self.message_count += 1
+            if file.size() >= self.rotate_bytes:
+                self._rotate()
+        except OSError as exc:
+            raise LogWriteError(f"cannot write log file {file.path}: {exc.strerror}") from exc
 
     def command(self, t: float, data: bytes, meaning: str) -> None:
         """Bytes sent to the robot, with what they mean, on /oi/commands."""

@@ -247,7 +247,10 @@ class SensorsEncoder:
                           + labels + "}}")
 
     def encode(self, t: float, values: Mapping[int, int]) -> bytes:
-        ns = time_ns(t)
+        return self.encode_at(time_ns(t), t, values)
+
+    def encode_at(self, ns: int, t: float, values: Mapping[int, int]) -> bytes:
+        """encode() with ns = time_ns(t) already worked out (and t thereby checked)."""
         row = tuple([values[pid] for pid in self._order])
         named = self._named
         return (self._template % (ns // NS_PER_S, ns % NS_PER_S, float(t), *row,
@@ -264,11 +267,14 @@ class PoseEncoder:
                           '"orientation":{"x":0.0,"y":0.0,"z":%r,"w":%r}}}').encode("ascii")
 
     def encode(self, t: float, x: float, y: float, theta: float) -> bytes:
+        return self.encode_at(time_ns(t), t, x, y, theta)
+
+    def encode_at(self, ns: int, t: float, x: float, y: float, theta: float) -> bytes:
+        """encode() with ns = time_ns(t) already worked out (and t thereby checked)."""
         x, y = float(x), float(y)
         half = theta / 2
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(half)):
             return encode(pose_message(t, x, y, theta, self.frame_id))  # raises as it does
-        ns = time_ns(t)
         return self._template % (ns // NS_PER_S, ns % NS_PER_S, x, y, math.sin(half),
                                  math.cos(half))
 

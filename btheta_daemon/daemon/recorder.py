@@ -83,10 +83,8 @@ class Recorder:
             self._tf_logged = True
             o = self.origin
             log.transform(t, "map", "odom", o.x, o.y, o.theta)
-        log.sensors(t, frame.values)
-        log.pose(t, pose.x, pose.y, pose.theta)
-        if truth is not None:
-            log.ground_truth(t, truth.x, truth.y, truth.theta)
+        log.frame(t, frame.values, (pose.x, pose.y, pose.theta),
+                  None if truth is None else (truth.x, truth.y, truth.theta))
 
     def command(self, t: float, data: bytes, meaning: str) -> None:
         if self.log is not None:
