@@ -27,6 +27,7 @@ from pathlib import Path
 
 from btheta_daemon.config import Config
 from btheta_daemon.coverage.theta_star import theta_star
+from btheta_daemon.daemon.runner import think_in_thread
 from btheta_daemon.daemon.session import SimSession
 from btheta_daemon.sim.world import load_map
 
@@ -84,7 +85,7 @@ async def stalls(map_path: Path) -> None:
     probe = asyncio.create_task(_probe(lags, stop), name="bench-probe")
     frames_before = session.daemon.pilot.frames
     started = time.perf_counter()
-    expansions = await asyncio.to_thread(_search)
+    expansions = await think_in_thread(_search)  # as the daemon runs its planner
     searched = time.perf_counter() - started
     frames = session.daemon.pilot.frames - frames_before
     stop.set()

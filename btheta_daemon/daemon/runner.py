@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import gc
 import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import structlog
 
@@ -60,6 +61,34 @@ GIL_SWITCH_INTERVAL = 0.001
 # frame that hands the planner an observation or raises a safety event): 16 frames are
 # 240 ms of simulated time but only a few ms of wall time at --speed max.
 LOCKSTEP_YIELD_EVERY = 16
+
+
+_T = TypeVar("_T")
+# Searches in flight (this process may run more than one daemon, e.g. in tests), and
+# whether the collector was on when the first of them began.
+_thinking = 0
+_gc_was_enabled = False
+
+
+async def think_in_thread(fn: Callable[..., _T], *args: Any) -> _T:
+    """fn(*args) in a worker thread, with the cyclic garbage collector paused meanwhile.
+
+    A collection holds the GIL throughout; started by the search's allocations in the
+    worker, a young-generation pass over the search's open list stalls the event loop for
+    tens of ms (tools/bench_loop.py). Refcounting frees the search's temporaries anyway;
+    any cycles wait for the next collection, which runs between searches.
+    """
+    global _thinking, _gc_was_enabled
+    if _thinking == 0:
+        _gc_was_enabled = gc.isenabled()
+        gc.disable()
+    _thinking += 1
+    try:
+        return await asyncio.to_thread(fn, *args)
+    finally:
+        _thinking -= 1
+        if _thinking == 0 and _gc_was_enabled:
+            gc.enable()
 
 
 @dataclass
@@ -253,7 +282,7 @@ class Daemon:
             self._gate.clear()
         start = time.perf_counter()
         try:
-            action = await asyncio.to_thread(fn, *args)
+            action = await think_in_thread(fn, *args)
         finally:
             self.planner_time += time.perf_counter() - start
             self._gate.set()

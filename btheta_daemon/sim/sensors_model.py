@@ -158,10 +158,17 @@ class IrCaster:
         skip the rays when no obstacle is within range of any sensor, and a robot that has
         not moved (pushing, stopped) reuses its last readings."""
         if free >= rim + IR_RANGE:
-            return tuple(NOTHING_SEEN for _ in angles)
+            return (NOTHING_SEEN,) * len(angles)
         pose = (x, y, theta)
         if pose != self._last_pose or len(self._last) != len(angles):
-            self._last = tuple(self.read(x, y, theta, a, rim) for a in angles)
+            readings = []
+            cos, sin, ray = math.cos, math.sin, self.ray
+            for angle in angles:  # read() for each, inlined: this runs every tick near walls
+                dx, dy = cos(theta + angle), sin(theta + angle)
+                reach = ray(x + rim * dx, y + rim * dy, dx, dy, IR_RANGE)
+                readings.append(NOTHING_SEEN if reach >= IR_RANGE else
+                                IrReading(ir_signal(reach), reach < IR_BIT_DISTANCE))
+            self._last = tuple(readings)
             self._last_pose = pose
         return self._last
 
