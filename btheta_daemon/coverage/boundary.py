@@ -64,9 +64,10 @@ PIVOT_AIM = 0.9
 MAX_EXTRAPOLATION = math.radians(30.0)
 # Drive length along the tangent, in radii, while the edge is not known straight (rounding
 # a corner, or along a jagged edge). The floor a drive leaves unswept past a convex step
-# grows with its length: at 0.5 r a 300 px paper map kept ~0.5 % of its area unswept in
-# slivers beside staircase edges, at 0.15 r ~0.06 % (measured with btheta bench).
-CORNER_STEP = 0.15
+# grows with its length: on the paper maps (2.4 cm pixels) slivers beside staircase edges
+# kept ~0.5 % of the area unswept at 0.5 r, ~0.08 % at 0.15 r, ~0.04 % at 0.1 r and ~0.01 %
+# at 0.085 r (under half a pixel; measured with btheta bench), for more, shorter drives.
+CORNER_STEP = 0.085
 # Drive length along the tangent, in radii, along an edge known straight. Algorithm 1's
 # step of r overshoots a convex corner by up to r: beside a passage a few cm wider than
 # the robot the far wall then catches the disc before it has circled the corner.
@@ -78,8 +79,9 @@ SEEK_MIN = 0.15
 # Outward error (radians) assumed for a tangent taken from a chord between two contacts.
 CHORD_ERROR = math.radians(0.5)
 # A circling drive ends this many radii from the point it circles: far enough to meet the
-# corner it aims at, not so far that it reaches across a passage to another obstacle.
-PIVOT_REACH_RADII = 1.3
+# corner it aims at, not so far that it reaches across a passage to another obstacle, nor
+# (when the point circled lies a little off the true corner) far off the wall round it.
+PIVOT_REACH_RADII = 1.1
 # The most a circling drive turns towards the wall from the drive before it (radians).
 MAX_PIVOT_TURN = math.radians(90.0)
 # A probe squeezing between the wall and an obstacle on the far side counts as blocked when
