@@ -32,10 +32,14 @@ GAP_ANCHOR_CELLS = 3
 # Gaps of at least this many swept-raster cells (a hundred make one cell of M) are covered
 # as a region of their own rather than by one drive.
 LARGE_GAP_CELLS = 100
+# A patch is left out when this share of it has been swept since it was found.
+SWEPT_ALREADY = 0.5
 # Ways in tried for a large gap that the first could not enter.
 LARGE_GAP_TRIES = 4
-# A large gap counts as entered when its cover swept at least this share of it.
-ENTERED_SHARE = 0.5
+# A large gap counts as entered when its cover swept at least this share of it (part of a
+# large patch may be an obstacle no closed loop has claimed; a passage too narrow to enter
+# sweeps next to nothing).
+ENTERED_SHARE = 0.1
 # The most travel (diameters, there and back) a gap is worth per raster cell it holds. A
 # raster cell is d^2 / 100; a paper-sized map is some 3500 cells of M, so one raster cell is
 # about 3e-6 of the area while a diameter is about 1e-3 of a typical path.
@@ -67,10 +71,11 @@ class GapSweep:
             self._arrays[id(points)] = known
         return known
 
-    def run(self, here: Cell) -> Behaviour[None]:
+    def run(self, here: Cell) -> Behaviour[Cell]:
         """Visit every unswept patch on the free side of the followed boundaries: drive onto
         small ones; cover large ones (a region M's grid could not reach, e.g. through a
-        passage narrower than two cells) with B-Theta* on a grid laid where the robot is."""
+        passage narrower than two cells) with B-Theta* on a grid laid where the robot is.
+        Returns the cell of M the robot ends on."""
         robot = self.planner.robot
         tried: set[tuple[int, int]] = set()
         # Anchors the robot could not get to: the patch is aimed at from another cell.
@@ -91,11 +96,11 @@ class GapSweep:
                 else:
                     anchors.setdefault(aimed[0], []).append((key, aimed[1]))
             if not anchors:
-                return
+                return here
             here = yield from self.planner.recentre(here)
             result = self.planner.search(here, list(anchors))
             if result is None:
-                return
+                return here
             if result.cost > self._budget(gap for _, gap in anchors[result.goal]):
                 # Too far for what is left there: never mind those patches.
                 tried.update(key for key, _ in anchors[result.goal])
@@ -108,7 +113,9 @@ class GapSweep:
             else:
                 failed.add(result.goal)
             for _, gap in anchors.get(here, []):
-                yield from self._visit(here, gap)
+                # An earlier visit (a large patch's cover) may have swept this one.
+                if self._swept_share(gap) < SWEPT_ALREADY:
+                    yield from self._visit(here, gap)
 
     def _budget(self, gaps: Iterable[Gap]) -> float:
         """The most travel (metres) the patches are worth."""
@@ -116,44 +123,56 @@ class GapSweep:
         return GAP_TRIP_DIAMETERS_PER_CELL * d * sum(gap.cells for gap in gaps)
 
     def _visit(self, here: Cell, gap: Gap) -> Behaviour[None]:
-        """From cell here (its centre), sweep one patch and come back: straight from here
-        when it is near, else (or when a large one could not be entered from here) along
-        followed boundaries, trying the nearest ways in first."""
+        """From cell here (its centre), sweep one patch and come back. A small one near
+        here is driven onto from here, else along a followed boundary. A large one is
+        entered along followed boundaries, nearest ways in first, else from here."""
         robot = self.planner.robot
         near = self._near(here, gap)
         large = gap.cells >= LARGE_GAP_CELLS
-        if near:
+        if near and not large:
             robot.stats.gap_visits += 1
-            entered = yield from self._enter(gap, large)
+            yield from robot.drive_to(gap.target, "boustrophedon")
             yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
                                                     "boustrophedon")
-            if entered or not large:
-                return
+            return
         spent = 0.0
-        for length, route in self._loop_routes(here, gap)[:LARGE_GAP_TRIES]:
+        for length, route in self._loop_routes(here, gap)[:LARGE_GAP_TRIES if large else 1]:
             spent += 2.0 * length
             if spent > self._budget([gap]):
-                return
+                break
             robot.stats.gap_visits += 1
             # Reach the patch along a boundary (swept, so free) and drive onto it; come
             # back the same way.
             yield from robot.follow(route, "backtracking")
-            entered = yield from self._enter(gap, large)
+            entered = yield from self._enter(gap, large, drive_first=False)
             yield from self.planner.mover.return_to(route[-1], robot.xy, "boustrophedon")
             yield from robot.follow([*route[::-1][1:], robot.m.centre(here)], "backtracking")
-            if entered or not large:
+            if entered:
                 return
+        if near and large:
+            robot.stats.gap_visits += 1
+            yield from self._enter(gap, large, drive_first=True)
+            yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
+                                                    "boustrophedon")
 
-    def _enter(self, gap: Gap, large: bool) -> Behaviour[bool]:
-        """Drive onto the patch; cover a large one on a grid of its own laid where the
-        drive ended. False when that swept less than ENTERED_SHARE of a large patch: the
-        way in was a passage too narrow for the disc, try another."""
+    def _enter(self, gap: Gap, large: bool, drive_first: bool) -> Behaviour[bool]:
+        """Drive onto a small patch. Cover a large one on a grid of its own, laid where the
+        robot stands (drive_first: after driving onto the patch); if that swept less than
+        ENTERED_SHARE of it (the robot stood in a passage too narrow to start lanes in),
+        drive onto the patch and try once more from there. False when nothing got in."""
         robot = self.planner.robot
-        yield from robot.drive_to(gap.target, "boustrophedon")
         if not large:
+            yield from robot.drive_to(gap.target, "boustrophedon")
             return True
-        yield from self._cover_on_new_grid()
-        return self._swept_share(gap) >= ENTERED_SHARE
+        before = self._swept_share(gap)
+        tries = (True,) if drive_first else (False, True)
+        for drive in tries:
+            if drive:
+                yield from robot.drive_to(gap.target, "boustrophedon")
+            yield from self._cover_on_new_grid()
+            if self._swept_share(gap) - before >= ENTERED_SHARE:
+                return True
+        return False
 
     def _swept_share(self, gap: Gap) -> float:
         """The fraction of the patch's raster points swept by now."""
