@@ -20,6 +20,11 @@ AWAY_RADII = 2.0
 # (radians): a right angle would also take the robot rounding a corner of a passage whose
 # far side lies within CLOSE_RADII of its path for a loop closing.
 SAME_WAY = math.radians(60.0)
+# Closing on an earlier point also needs the robot to have come the same way for this many
+# radii: its position that far back lies within CLOSE_RADII of the earlier path's position
+# that far before the point. Passing close to a point across a pinch in a passage (the
+# path of an earlier visit from the other side, a few cm off) is no loop.
+BACK_RADII = 0.5
 
 
 class LoopWatch:
@@ -85,9 +90,31 @@ class LoopWatch:
                     if abs(wrap_angle(h - heading)) > SAME_WAY:
                         continue
                     if point_segment_distance(self.path[index], a, b) <= CLOSE_RADII * r and (
-                            best is None or index < best):
+                            best is None or index < best) and self._came_along(index):
                         best = index
         return best
+
+    def _came_along(self, index: int) -> bool:
+        """Whether the robot's path BACK_RADII back lies near the earlier path as far
+        before index."""
+        back = BACK_RADII * self.r
+        here = _back_along(self.path, len(self.path) - 1, back)
+        there = _back_along(self.path, index, back)
+        return math.dist(here, there) <= CLOSE_RADII * self.r
+
+
+def _back_along(path: list[Point], index: int, length: float) -> Point:
+    """The point of the path `length` of travel before path[index] (its first point if
+    the path is shorter)."""
+    left = length
+    for k in range(index, 0, -1):
+        a, b = path[k - 1], path[k]
+        seg = math.dist(a, b)
+        if seg >= left:
+            u = left / seg if seg > 0.0 else 0.0
+            return (b[0] + u * (a[0] - b[0]), b[1] + u * (a[1] - b[1]))
+        left -= seg
+    return path[0]
 
 
 def point_segment_distance(p: Point, a: Point, b: Point) -> float:
