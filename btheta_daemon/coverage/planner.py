@@ -17,7 +17,7 @@ from btheta_daemon.coverage.backtracking import backtracking_list, start_directi
 from btheta_daemon.coverage.boustrophedon import Mover, boustrophedon
 from btheta_daemon.coverage.errors import NoPathError, PlanningError
 from btheta_daemon.coverage.gap_sweep import GapSweep
-from btheta_daemon.coverage.model_m import Cell, step
+from btheta_daemon.coverage.model_m import Cell, ModelM, step
 from btheta_daemon.coverage.params import PlannerParams, PlannerStats
 from btheta_daemon.coverage.robot import Behaviour, PlanningAborted, Robot
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells, mark_swept_cells
@@ -26,6 +26,10 @@ from btheta_daemon.coverage.walk import walk_cells
 
 # Nearest covered cells tried when the robot must get back onto the grid.
 RECENTRE_TRIES = 8
+# Getting back onto the grid along a trail longer than this many cells, the robot leaves
+# the trail for a covered cell whose centre is within SHORTCUT_CELLS cells of it.
+SHORTCUT_MIN_CELLS = 3.0
+SHORTCUT_CELLS = 0.6
 # The first action turns the robot north, the direction the first boustrophedon starts in.
 INITIAL_HEADING = math.pi / 2
 
@@ -130,6 +134,17 @@ class BThetaPlanner:
         if cell in m.covered and math.dist(robot.xy, m.centre(cell)) <= 1e-6:
             return cell
         trail = robot.trail
+        shortcut = _trail_shortcut(m, trail)
+        if shortcut is not None:
+            # Back the way it came until a covered cell is close by (the trail may be a
+            # whole boundary loop long), then straight onto it.
+            k, target = shortcut
+            yield from robot.follow(trail[-2:k - 1 if k > 0 else None:-1], "backtracking")
+            obs = yield from robot.drive_to(m.centre(target), "backtracking")
+            if not isinstance(obs, Bumped):
+                return target
+            yield from robot.drive_to(trail[k], "backtracking")
+            trail = trail[:k + 1]
         if len(trail) >= 2:
             # Back the way it came to the last cell centre it stood on: all swept free.
             start = trail[0]
@@ -221,6 +236,27 @@ class BThetaPlanner:
                 mark_obstacle_cells(robot, *robot.loops[-1])
         if self.params.boundary_cells:
             mark_swept_cells(robot)
+
+
+def _trail_shortcut(model: ModelM, trail: list[tuple[float, float]]
+                    ) -> tuple[int, Cell] | None:
+    """Going back along the trail from its end, the first trail point (its index) with a
+    covered cell's centre within SHORTCUT_CELLS cells, and that cell; None when the trail
+    is short anyway or passes none before its start."""
+    length = sum(math.dist(a, b) for a, b in pairwise(trail))
+    if length <= SHORTCUT_MIN_CELLS * model.cell_size:
+        return None
+    reach = SHORTCUT_CELLS * model.cell_size
+    for k in range(len(trail) - 1, 0, -1):
+        x, y = trail[k]
+        ci, cj = model.cell_at(x, y)
+        near = [(math.dist(model.centre(c), (x, y)), c)
+                for c in ((ci + di, cj + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1))
+                if c in model.covered]
+        near = [item for item in near if item[0] <= reach]
+        if near:
+            return k, min(near)[1]
+    return None
 
 
 def _segment_start(points: Sequence[tuple[float, float]], here: tuple[float, float]
