@@ -192,6 +192,9 @@ class Daemon:
         reason = "not started"
         switch = sys.getswitchinterval()
         sys.setswitchinterval(min(switch, GIL_SWITCH_INTERVAL))
+        # What exists now (modules, the map, the simulator) lives for the whole run: keep it
+        # out of every collection of the run, so none rescans it while holding the GIL.
+        gc.freeze()
         try:
             await self.conn.open()
             self.started_at = self.clock.now()
@@ -209,6 +212,7 @@ class Daemon:
                 await self._shutdown(reason)
             finally:
                 sys.setswitchinterval(switch)
+                gc.unfreeze()
         return self._result(reason, wall)
 
     async def _wait_end(self, planner: asyncio.Task[None]) -> str:
