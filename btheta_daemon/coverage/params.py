@@ -26,6 +26,9 @@ class PlannerParams:
     compare_single_goal: also run the k single-goal searches BA* would need at each ending
         point, to report their expansions next to multi-goal Theta* (costs time).
     boundary_cells: count the cells the boundary mode swept completely as covered in M.
+        Off by default: measured on the bench maps with the touch-tight follower it makes
+        lanes stop a cell short of the walls, in more regions, and lengthens the path
+        (median efficiency 0.495 on, 0.527 off, coverage the same).
     boundary_bias: degrees the follower heads away from its tangent estimate so that a
         straight drive along a wall leaves it by a hair instead of grazing it.
     max_boundary_diameters: one boundary loop gives up after this many diameters of travel.
@@ -40,7 +43,7 @@ class PlannerParams:
     algorithm: Algorithm = "btheta"
     max_actions: int = 2_000_000
     compare_single_goal: bool = False
-    boundary_cells: bool = True
+    boundary_cells: bool = False
     boundary_bias: float = 0.5
     max_boundary_diameters: float = 20_000.0
     gap_sweep: bool = True
