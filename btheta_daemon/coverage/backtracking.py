@@ -10,7 +10,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 
-from btheta_daemon.coverage.model_m import Cell, ModelM, direction_heading, step
+from btheta_daemon.coverage.model_m import (
+    DIRECTION_NAMES,
+    Cell,
+    ModelM,
+    direction_heading,
+    step,
+)
 from btheta_daemon.pose import wrap_angle
 
 # The eight b(s_i, s_j) terms of eq. 6 with s1..s8 = E, NE, N, NW, W, SW, S, SE: the
@@ -45,9 +51,22 @@ def is_backtracking_point(model: ModelM, cell: Cell) -> bool:
 
 
 def backtracking_list(model: ModelM, cells: Iterable[Cell] | None = None) -> list[Cell]:
-    """L of eq. 8 over the given covered cells (all of M when None), in M's order."""
+    """L of eq. 8 over the given covered cells (all of M when None), in M's order.
+
+    A cell whose eight neighbours are all blocked is remembered as settled and skipped
+    from then on: blocked positions stay blocked (covered cells stay covered, obstacles
+    stay known), so its Sigma stays 0."""
     source = model.order if cells is None else cells
-    return [cell for cell in source if is_backtracking_point(model, cell)]
+    out = []
+    for cell in source:
+        if cell in model.settled or cell not in model.covered:
+            continue
+        blocked = {name: model.is_blocked(step(cell, name)) for name in DIRECTION_NAMES}
+        if all(blocked.values()):
+            model.settled.add(cell)
+        elif any(not blocked[side] and blocked[corner] for side, corner in SIGMA_TERMS):
+            out.append(cell)
+    return out
 
 
 def start_directions(model: ModelM, cell: Cell, prefer_north: bool = True) -> list[str]:

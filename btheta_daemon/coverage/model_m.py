@@ -55,6 +55,9 @@ class ModelM:
         self.touched: set[Cell] = set()
         # Order of first coverage; the planner's figures and stats read it.
         self.order: list[Cell] = []
+        # Covered cells found with all eight neighbours blocked (backtracking.py): they
+        # can never again be backtracking points or have an unexplained neighbour.
+        self.settled: set[Cell] = set()
 
     def centre(self, cell: Cell) -> tuple[float, float]:
         """The planner-frame position of the cell's centre."""

@@ -226,7 +226,8 @@ class BThetaPlanner:
     def _frontier(self) -> list[Cell]:
         """Cells of M with a neighbour that is neither covered nor known blocked."""
         m = self._robot.m
-        return [c for c in m.order if any(not m.is_blocked(nb) for _, nb in m.neighbours(c))]
+        return [c for c in m.order if c not in m.settled
+                and any(not m.is_blocked(nb) for _, nb in m.neighbours(c))]
 
     def _boundary_done(self) -> None:
         robot = self._robot
