@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from btheta_daemon.coverage.backtracking import (
     SIGMA_TERMS,
@@ -129,3 +131,23 @@ def test_eq12_heading_range_and_eq13_turn() -> None:
 def test_no_start_direction_when_surrounded() -> None:
     m = _model(uncovered=set())
     assert start_turn(m, CELL, 0.0) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sets(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=40),
+       st.sets(st.tuples(st.integers(-1, 7), st.integers(-1, 7)), max_size=20),
+       st.sets(st.tuples(st.integers(-1, 7), st.integers(-1, 7)), max_size=20))
+def test_list_matches_eq_7_while_cells_settle(covered: set[tuple[int, int]],
+                                              blocked: set[tuple[int, int]],
+                                              later: set[tuple[int, int]]) -> None:
+    """L stays exactly the cells with Sigma >= 1 when it is asked again after more cells
+    were covered or blocked (settled cells are skipped, never wrongly)."""
+    m = ModelM(0.34)
+    for cell in sorted(covered):
+        m.add(cell)
+    for cell in sorted(blocked):
+        m.mark_blocked(cell)
+    assert backtracking_list(m) == [c for c in m.order if sigma(m, c) >= 1]
+    for cell in sorted(later):
+        m.add(cell)
+    assert backtracking_list(m) == [c for c in m.order if sigma(m, c) >= 1]
