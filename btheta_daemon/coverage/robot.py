@@ -36,6 +36,12 @@ Behaviour = Generator[Action, Observation, T]
 MIN_TURN = 1e-9
 # A drive shorter than this (metres) is skipped: it moves nothing.
 MIN_DRIVE = 1e-9
+# Consecutive boundary drives are swept into the record as one straight stretch while every
+# point of them lies within this (metres) of it: the follower's steps of ~1.5 cm each cost a
+# raster sweep otherwise, and a millimetre is far below the record's cells (d / 10).
+SWEEP_CHORD_TOLERANCE = 2e-3
+# The most boundary drives one such stretch holds (bounds the work of checking it).
+SWEEP_CHORD_POINTS = 32
 
 
 class PlanningAborted(Exception):  # noqa: N818 - control flow, never leaves the planner
@@ -54,7 +60,9 @@ class Robot:
         self.pose = Pose(0.0, 0.0, 0.0)
         # Where the boundary mode swept, as (x0, y0, x1, y1) segments (planner frame).
         self.boundary_segments: list[tuple[float, float, float, float]] = []
-        self.swept = SweptMap(params.diameter)
+        self._swept = SweptMap(params.diameter)
+        # Boundary drives not yet swept into the record: the stretch's start and its points.
+        self._pending: list[tuple[float, float]] = []
         # Whether any motion has been swept yet (the disc at the start is swept by the first).
         self._swept_any = False
         self.last_from: tuple[float, float] | None = None
@@ -65,6 +73,40 @@ class Robot:
         # Every boundary follow's whole centre path from its switch point (swept free, so
         # a way the robot can drive again in either direction).
         self.boundary_paths: list[list[tuple[float, float]]] = []
+
+    @property
+    def swept(self) -> SweptMap:
+        """Where the robot's disc has swept (all motions so far)."""
+        self._flush()
+        return self._swept
+
+    def _flush(self) -> None:
+        pending = self._pending
+        if len(pending) >= 2:
+            a, b = pending[0], pending[-1]
+            self._swept.sweep(a[0], a[1], b[0], b[1])
+        self._pending = []
+
+    def _sweep(self, a: tuple[float, float], b: tuple[float, float], kind: MotionKind) -> None:
+        """Record the disc's sweep from a to b; boundary drives in a row are merged into
+        straight stretches (within SWEEP_CHORD_TOLERANCE)."""
+        pending = self._pending
+        if kind != "boundary":
+            self._flush()
+            self._swept.sweep(a[0], a[1], b[0], b[1])
+            return
+        if not pending or pending[-1] != a:
+            self._flush()
+            self._pending = [a, b]
+            return
+        start = pending[0]
+        if len(pending) < SWEEP_CHORD_POINTS and all(
+                _point_segment_distance(p, start, b) <= SWEEP_CHORD_TOLERANCE
+                for p in pending[1:]):
+            pending.append(b)
+            return
+        self._flush()
+        self._pending = [a, b]
 
     @property
     def xy(self) -> tuple[float, float]:
@@ -101,7 +143,7 @@ class Robot:
                 # A probe that did not move: the motion that brought the disc here swept it.
                 continue
             self._swept_any = True
-            self.swept.sweep(a[0], a[1], b[0], b[1])
+            self._sweep(a, b, kind)
             if kind == "boundary":
                 self.boundary_segments.append((a[0], a[1], b[0], b[1]))
 
@@ -169,3 +211,13 @@ def _cut(path: list[tuple[float, float]], length: float) -> list[tuple[float, fl
         out.append(b)
         left -= seg
     return out
+
+
+def _point_segment_distance(p: tuple[float, float], a: tuple[float, float],
+                            b: tuple[float, float]) -> float:
+    ax, ay = b[0] - a[0], b[1] - a[1]
+    length2 = ax * ax + ay * ay
+    if length2 == 0.0:
+        return math.dist(p, a)
+    u = max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / length2))
+    return math.dist(p, (a[0] + u * ax, a[1] + u * ay))
