@@ -32,6 +32,7 @@ from typing import Any
 from btheta_daemon.coverage.actions import Action, Finished, Observation
 from btheta_daemon.coverage.errors import PlanningError
 from btheta_daemon.daemon.checkpoint import CheckpointError
+from btheta_daemon.daemon.log_extras import SOURCE_KEY, source_digest
 from btheta_daemon.daemon.mcap_log import LogEntry
 from btheta_daemon.daemon.recorder import describe_action, describe_observation
 from btheta_daemon.daemon.runner import SAFE_RETRY
@@ -351,6 +352,11 @@ def check_run(log: RunLog) -> CheckResult:
     """Replay one run's log through the core its metadata describes; stop at a divergence."""
     setup = run_setup(log.metadata)
     replay = _Replay(setup)
+    logged_source = log.metadata.get(SOURCE_KEY)
+    if logged_source is not None and logged_source != source_digest():
+        replay.notes.append(f"other btheta code wrote this log (source {logged_source}, "
+                            f"installed {source_digest()}): a divergence may come from the "
+                            f"change of code, not from the run")
     for entry in log:
         replay.on_entry(entry)
         if replay.divergence is not None:

@@ -15,8 +15,9 @@ from mcap.reader import make_reader
 from btheta_daemon.config import Config
 from btheta_daemon.daemon.mcap_log import LogReader, McapLog
 from btheta_daemon.daemon.session import SimOutcome, SimSession
+from btheta_daemon.daemon.sim_restart import RestartingSimSession
 from btheta_daemon.pose import Pose
-from btheta_daemon.sim.faults import FaultConfig
+from btheta_daemon.sim.faults import FaultConfig, parse_faults
 from btheta_daemon.sim.world import WorldMap, load_map, save_map
 
 # 1.0 m x 0.8 m inside 5 cm walls: a lockstep run takes a few seconds.
@@ -57,6 +58,28 @@ def record_run(directory: Path, config: Config | None = None,
                          seed=seed, map_path=map_path)
     outcome = asyncio.run(session.run())
     return Recorded(outcome.log_paths[0], map_path, world, outcome)
+
+
+@dataclass(frozen=True)
+class Restarted:
+    """A run killed at `kill_at` and restarted from its checkpoint: both logs."""
+
+    killed: Path
+    restarted: Path
+    outcome: SimOutcome
+    session: RestartingSimSession
+
+
+def record_restarted_run(directory: Path, kill_at: float) -> Restarted:
+    """`btheta sim --fault kill_at=T` on the tiny map, lockstep, to its end."""
+    map_path = tiny_map(directory)
+    session = RestartingSimSession(Config(), load_map(map_path),
+                                   faults=parse_faults([f"kill_at={kill_at}"]),
+                                   log_dir=directory / "runs", state_dir=directory / "state",
+                                   seed=SEED, map_path=map_path)
+    outcome = asyncio.run(session.run())
+    killed, second = outcome.log_paths
+    return Restarted(killed, second, outcome, session)
 
 
 def messages(path: Path) -> list[Message]:

@@ -17,7 +17,8 @@ from tests.replay.logs import record_run
     ("wheel_drop_at=3", "safety stop (wheel_drop"),
     # The robot falls silent: the watchdog stops the wheels, then the run ends.
     ("silent_at=2", "link lost (link_lost"),
-    # A lossy link: frames lost, the watchdog's stops between them, the run completes.
+    # A lossy link: frames lost (the watchdog stops the wheels if a burst of them is long
+    # enough), the run completes.
     ("drop=0.02", "completed"),
 ])
 def test_a_run_ended_by_a_fault(fault: str, ended: str, tmp_path: Path) -> None:
@@ -26,8 +27,10 @@ def test_a_run_ended_by_a_fault(fault: str, ended: str, tmp_path: Path) -> None:
     assert s.ended.startswith(ended), s.ended
     name, value = fault.split("=")
     assert s.faults == (f"{name}={float(value)}",)
-    assert s.safety and s.frames == run.outcome.result.stream.frames
+    assert s.frames == run.outcome.result.stream.frames
     if fault.startswith("drop"):
         assert "bytes dropped" in s.stream and " 0 frames missing" not in s.stream
+    else:
+        assert s.safety
     result = check_run(open_run(run.log))
     assert result.ok, result.divergence

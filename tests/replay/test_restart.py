@@ -4,51 +4,21 @@ log carries, and an altered command or journal in it is caught."""
 
 from __future__ import annotations
 
-import asyncio
 import base64
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
 from typer.testing import CliRunner
 
 from btheta_daemon.cli import app
-from btheta_daemon.config import Config
 from btheta_daemon.daemon.checkpoint import RESUME_KEY
+from btheta_daemon.daemon.log_extras import SOURCE_KEY
 from btheta_daemon.daemon.mcap_log import McapLog
-from btheta_daemon.daemon.session import SimOutcome
-from btheta_daemon.daemon.sim_restart import RestartingSimSession
 from btheta_daemon.replay.check import check_run
 from btheta_daemon.replay.source import open_run
-from btheta_daemon.sim.faults import parse_faults
-from btheta_daemon.sim.world import load_map
-from tests.replay.logs import BIG, SEED, Message, messages, metadata, rewrite, tiny_map
+from tests.replay.logs import BIG, Message, Restarted, messages, metadata, rewrite
 
-# Simulated seconds: well into the run on the tiny map, past several planner steps.
-KILL_AT = 8.0
 DRIVE_DIRECT = 145
-
-
-@dataclass(frozen=True)
-class Restarted:
-    killed: Path
-    restarted: Path
-    outcome: SimOutcome
-    session: RestartingSimSession
-
-
-@pytest.fixture(scope="module")
-def restarted(tmp_path_factory: pytest.TempPathFactory) -> Restarted:
-    directory = tmp_path_factory.mktemp("restarted")
-    map_path = tiny_map(directory)
-    session = RestartingSimSession(Config(), load_map(map_path),
-                                   faults=parse_faults([f"kill_at={KILL_AT}"]),
-                                   log_dir=directory / "runs", state_dir=directory / "state",
-                                   seed=SEED, map_path=map_path)
-    outcome = asyncio.run(session.run())
-    killed, second = outcome.log_paths
-    return Restarted(killed, second, outcome, session)
 
 
 def test_both_logs_of_a_killed_and_restarted_run_check_clean(restarted: Restarted) -> None:
@@ -98,17 +68,22 @@ def test_an_altered_command_after_the_restart_is_caught(restarted: Restarted,
     assert f"t={ms[target][1]:.3f} s, command {number}:" in line
 
 
+def _copy(source: Path, directory: Path, record: dict[str, str]) -> Path:
+    """A copy of a log with the metadata `record`."""
+    log = McapLog(directory, "copy", record, rotate_bytes=BIG, flush_interval=1.0)
+    with log:
+        for topic, t, obj, schema in messages(source):
+            log.write(topic, t, obj, schema)
+    return log.paths_written[0]
+
+
 def _with_resume(source: Path, directory: Path, resume: dict[str, object] | None) -> Path:
     """A copy of the restarted log whose metadata holds `resume` (None: no checkpoint)."""
     record = metadata(source)
     del record[RESUME_KEY]
     if resume is not None:
         record[RESUME_KEY] = json.dumps(resume)
-    log = McapLog(directory, "copy", record, rotate_bytes=BIG, flush_interval=1.0)
-    with log:
-        for topic, t, obj, schema in messages(source):
-            log.write(topic, t, obj, schema)
-    return log.paths_written[0]
+    return _copy(source, directory, record)
 
 
 def test_a_journal_the_planner_does_not_reproduce_is_a_divergence(
@@ -131,3 +106,13 @@ def test_without_its_checkpoint_the_restarted_log_diverges(restarted: Restarted,
     # first action is not the interrupted one. Proves the checkpoint is what makes it pass.
     result = check_run(open_run(_with_resume(restarted.restarted, tmp_path, None)))
     assert result.divergence is not None
+
+
+def test_a_log_written_by_other_code_says_so(restarted: Restarted, tmp_path: Path) -> None:
+    ours = check_run(open_run(restarted.restarted)).notes
+    assert not any("other btheta code" in n for n in ours)
+    record = metadata(restarted.restarted)
+    record[SOURCE_KEY] = "0" * len(record[SOURCE_KEY])
+    notes = check_run(open_run(_copy(restarted.restarted, tmp_path, record))).notes
+    assert any(f"other btheta code wrote this log (source {record[SOURCE_KEY]}" in n
+               for n in notes)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+import math
 from pathlib import Path
 
 import pytest
@@ -44,16 +46,32 @@ def test_cli_prints_the_summary(recorded: Recorded) -> None:
     assert "warning" not in result.output
 
 
+def _moving_at(whole: Replayed, fraction: float) -> float:
+    """Seconds from the start of the run at which the robot has driven `fraction` of its
+    path (it is moving then: the window below holds some driving whatever the planner does
+    before, such as turning on the spot for a while)."""
+    samples, first_t = whole.data.truth, whole.data.first_t
+    assert samples and first_t is not None
+    total = sum(math.dist((a.x, a.y), (b.x, b.y)) for a, b in itertools.pairwise(samples))
+    driven = 0.0
+    for a, b in itertools.pairwise(samples):
+        driven += math.dist((a.x, a.y), (b.x, b.y))
+        if driven >= fraction * total:
+            return b.t - first_t
+    raise AssertionError("the run never drove that far")
+
+
 def test_a_window_restricts_the_summary(recorded: Recorded, whole: Replayed) -> None:
     all_of_it = whole.summary
-    part = replay_log(recorded.log, window=Window(10.0, 30.0)).summary
+    start = math.floor(_moving_at(whole, 1 / 3))
+    part = replay_log(recorded.log, window=Window(start, start + 20.0)).summary
     assert part.duration == pytest.approx(20.0, abs=0.02)
     assert part.frames == pytest.approx(20.0 / 0.015, abs=2)
     assert 0.0 < part.path_length < all_of_it.path_length
     assert part.actions < all_of_it.actions
     assert part.coverage is not None and all_of_it.coverage is not None
     assert part.coverage.coverage < all_of_it.coverage.coverage
-    assert part.window == "10 s .. 30 s"
+    assert part.window == f"{start:g} s .. {start + 20:g} s"
     late = replay_log(recorded.log, window=Window(start=all_of_it.duration - 5.0)).summary
     assert late.duration == pytest.approx(5.0, abs=0.02)
 
