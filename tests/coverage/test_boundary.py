@@ -172,3 +172,41 @@ def test_tangent_bound_is_exact_for_a_drive_that_did_not_move() -> None:
     # RDBM mirrors it.
     assert tangent_bound(north, "front", -1) == pytest.approx(math.radians(165))
     assert tangent_bound(north, "right", -1) == pytest.approx(north)
+
+
+def _rotated_square_room(angle: float, half: float) -> WorldMap:
+    """A 3 m room with a square of side 2 * half at its centre, turned by angle: its edges
+    are pixel staircases, like the obstacles of the paper's maps."""
+    base = room(3.0, 3.0)
+    ny, nx = base.occupied.shape
+    xs = (np.arange(nx) + 0.5) * base.resolution
+    ys = (np.arange(ny) + 0.5) * base.resolution
+    px, py = np.meshgrid(xs, ys)
+    u = (px - 1.5) * math.cos(angle) + (py - 1.5) * math.sin(angle)
+    v = -(px - 1.5) * math.sin(angle) + (py - 1.5) * math.cos(angle)
+    occupied = base.occupied | ((np.abs(u) <= half) & (np.abs(v) <= half))
+    return WorldMap(occupied=occupied, resolution=base.resolution, name="rotated-square")
+
+
+@pytest.mark.parametrize(("degrees", "mode"), [(20.0, "ldbm"), (33.0, "rdbm")])
+def test_follower_hugs_a_staircase_edge(degrees: float, mode: str) -> None:
+    """Along the staircase edges of a turned square the band the disc can reach beside it
+    is swept all but a few slivers (touch only; the follower that drove r per step left
+    over 1 % of it, behind every convex step)."""
+    angle, half = math.radians(degrees), 0.35
+    world = _rotated_square_room(angle, half)
+    start = Pose(1.5, 0.4, math.pi / 2)
+    run = follow_boundary(world, start, mode)  # type: ignore[arg-type]
+    assert run.closed
+    report = judge(world, np.asarray(run.executor.trajectory), (start.x, start.y), RADIUS)
+    cell = fine_cell(world, report.fine)
+    ys = (np.arange(report.accessible.shape[0]) + 0.5) * cell
+    xs = (np.arange(report.accessible.shape[1]) + 0.5) * cell
+    px, py = np.meshgrid(xs, ys)
+    u = (px - 1.5) * math.cos(angle) + (py - 1.5) * math.sin(angle)
+    v = -(px - 1.5) * math.sin(angle) + (py - 1.5) * math.cos(angle)
+    near = np.hypot(np.maximum(np.abs(u) - half, 0.0),
+                    np.maximum(np.abs(v) - half, 0.0)) <= 1.8 * RADIUS
+    band = report.accessible & near
+    assert (report.covered & band).sum() / band.sum() >= 0.999
+    assert report.max_penetration_m <= 1e-9
