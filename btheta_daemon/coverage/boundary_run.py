@@ -24,6 +24,9 @@ KNOWN_RUN_DIAMETERS = 2.0
 # A centre within this many radii of an earlier follow's centre is on that follow's path:
 # points lie every radius or closer along a path, and both paths keep a radius off the wall.
 KNOWN_PATH_RADII = 0.6
+# A point within this many radii of a followed centre path, on its obstacle side, is beyond
+# the boundary (a neighbour cell's centre lies within a diameter and a half of the path).
+BEYOND_RADII = 1.5
 # The obstacle lies on the same side when the directions to it differ by at most this.
 SAME_SIDE = math.radians(45.0)
 
@@ -51,6 +54,22 @@ class BoundaryMemory:
                 for px, py, pw, pf in self._grid.get((gx, gy), ()):
                     if pf != follow and math.hypot(px - x, py - y) <= reach and abs(
                             wrap_angle(pw - wall)) <= SAME_SIDE:
+                        return True
+        return False
+
+
+    def beyond(self, x: float, y: float) -> bool:
+        """Whether the point lies on the obstacle side of a followed boundary, within
+        BEYOND_RADII of a centre of its path: a cell centred there is out of reach (the
+        centre path is where the disc touched), even where no loop closed to say so."""
+        kx, ky = self._key(x, y)
+        reach = BEYOND_RADII * self.radius
+        for gx in range(kx - 2, kx + 3):
+            for gy in range(ky - 2, ky + 3):
+                for px, py, pw, _ in self._grid.get((gx, gy), ()):
+                    dx, dy = x - px, y - py
+                    if dx * dx + dy * dy <= reach * reach and (
+                            dx * math.cos(pw) + dy * math.sin(pw)) > 0.0:
                         return True
         return False
 

@@ -224,10 +224,14 @@ class BThetaPlanner:
                                                  vertical))
 
     def _frontier(self) -> list[Cell]:
-        """Cells of M with a neighbour that is neither covered nor known blocked."""
+        """Cells of M with a neighbour that is neither covered nor known blocked, nor
+        beyond a followed boundary (a wall no closed loop claimed would otherwise make
+        every cell along it a one-cell region)."""
         m = self._robot.m
+        memory = self._mover.memory
         return [c for c in m.order if c not in m.settled
-                and any(not m.is_blocked(nb) for _, nb in m.neighbours(c))]
+                and any(not m.is_blocked(nb) and not memory.beyond(*m.centre(nb))
+                        for _, nb in m.neighbours(c))]
 
     def _boundary_done(self) -> None:
         robot = self._robot

@@ -67,3 +67,14 @@ def test_a_second_follow_of_the_same_wall_stops_and_comes_back() -> None:
     # Back at the switch point, the way it came.
     assert math.dist(robot.xy, follower.start) <= 1e-6
     assert executor.trajectory  # the executor drove it
+
+
+def test_beyond_is_the_obstacle_side_of_a_followed_path_nearby() -> None:
+    memory = BoundaryMemory(RADIUS)
+    for k in range(10):
+        # A wall to the south (the obstacle direction -pi/2) followed along y = 0.
+        memory.add(0.1 * k, 0.0, -math.pi / 2, follow=1)
+    assert memory.beyond(0.45, -0.2)
+    assert not memory.beyond(0.45, 0.2)
+    assert not memory.beyond(0.45, -1.0)
+    assert not memory.beyond(3.0, -0.2)
