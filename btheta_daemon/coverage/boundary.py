@@ -9,10 +9,11 @@ Algorithm 1 reads "turn left while the left sensor finds the obstacle, move r al
 right on a front hit". With touch alone, each step is therefore:
 - from a contact, drive along the tangent estimated from the last two contact centres
   (both lie on the curve the centre must follow, so on a straight edge it is exact), turned
-  away from the wall by a hair so the drive leaves the wall instead of grazing it; a full r
-  only where the last contacts agree on a straight edge, else a short step, so that a wall
-  receding behind a small convex step (a staircase edge of a rotated obstacle) is touched
-  again before the robot has left much of the floor beside it unswept;
+  away from the wall by a hair so the drive leaves the wall instead of grazing it; r / 2
+  where the contacts of the last 2 r agree on a straight edge, else a short step (under a
+  centimetre and a half), so that a wall receding behind a small convex step (a staircase
+  edge of a rotated obstacle) is touched again before the robot has left much of the floor
+  beside it unswept (Algorithm 1's step of r leaves ~0.5 % of a paper map so);
 - a bump before any progress means the wall turns towards the robot: turn away, a degree
   first and doubling up to one step, so that the drive that moves is close to the wall;
 - a drive that ends without a bump lost the wall: turn one step towards it and drive r;
