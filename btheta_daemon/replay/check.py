@@ -36,7 +36,9 @@ from btheta_daemon.daemon.log_extras import SOURCE_KEY, source_digest
 from btheta_daemon.daemon.mcap_log import LogEntry
 from btheta_daemon.daemon.recorder import describe_action, describe_observation
 from btheta_daemon.daemon.runner import SAFE_RETRY
+from btheta_daemon.oi.command_decoder import decode_commands
 from btheta_daemon.oi.commands import Command, DriveDirect, Safe, Start, Stream, describe, encode
+from btheta_daemon.oi.packets import RobotModel
 from btheta_daemon.oi.sensor_frame import SensorFrame
 from btheta_daemon.replay.core import (
     RunSetup,
@@ -112,13 +114,17 @@ class CheckResult:
         return self.divergence is None
 
 
-def _sent(entry: LogEntry) -> Sent:
+def _sent(entry: LogEntry, model: RobotModel) -> Sent:
     obj = entry.obj
     try:
-        return Sent(entry.t, base64.b64decode(obj["data"], validate=True), str(obj["meaning"]))
+        data = base64.b64decode(obj["data"], validate=True)
     except (KeyError, TypeError, ValueError) as exc:
         raise ReplayError(f"/oi/commands message at t={entry.t:.3f} s has no valid 'data' "
                           f"bytes") from exc
+    # What the bytes themselves say (an edited log's 'meaning' may tell of other bytes).
+    commands = decode_commands(data, model)
+    meaning = "; ".join(describe(c) for c in commands) or f"undecodable: {obj.get('meaning')}"
+    return Sent(entry.t, data, meaning)
 
 
 def _plain(record: dict[str, Any]) -> dict[str, Any]:
@@ -273,7 +279,7 @@ class _Replay:
         elif topic == TOPIC_COMMANDS:
             if not self.started and not self.logged:
                 self._open(entry.t)
-            sent = _sent(entry)
+            sent = _sent(entry, self.model)
             if (self.silent_at is not None and not self.ours and sent.data == self.stop_bytes
                     and sent.t - self.silent_at < WATCHDOG_STOP_WITHIN):
                 self.silent_at = None  # the watchdog's one stop after a silent link
