@@ -5,8 +5,8 @@ Usage: .venv/bin/python tools/bench_loop.py [--map maps/paper-400-01.yaml] [--se
 
 1. Tick handling time: a lockstep simulated run for S simulated seconds (default 120) with
    the MCAP log on; p50 / p99 / max of the per-frame work (odometry, safety, motion, the
-   command write and the log records), wall time (on a busy machine it includes being
-   preempted). Targets: p99 < 1 ms.
+   command write and the log records), as wall time (on a busy machine it includes being
+   preempted) and as the thread's CPU time. Targets: p99 < 1 ms.
 2. Event-loop stalls: the daemon drives the simulated robot in real time (speed 1) while a
    large multi-goal Theta* search (a 160 x 160 cell model, corner to corner) runs in
    `asyncio.to_thread`, as the planner's searches do; a probe task sleeping 1 ms records
@@ -50,11 +50,14 @@ async def tick_times(map_path: Path, seconds: float) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         session = SimSession(config, world, log_dir=Path(tmp), measure_ticks=True)
         outcome = await session.run()
-    ticks = [t * 1000.0 for t in outcome.result.tick_times]
-    p99 = _percentile(ticks, 0.99)
-    print(f"tick handling ({len(ticks)} frames, {seconds:g} s simulated, log on): "
-          f"p50 {statistics.median(ticks):.3f} ms, p99 {p99:.3f} ms, max {max(ticks):.3f} ms "
-          f"(target p99 < {P99_TARGET_MS} ms: {'met' if p99 < P99_TARGET_MS else 'MISSED'})")
+    for label, times in (("wall", outcome.result.tick_times),
+                         ("thread CPU", outcome.result.tick_cpu_times)):
+        ticks = [t * 1000.0 for t in times]
+        p99 = _percentile(ticks, 0.99)
+        print(f"tick handling, {label} ({len(ticks)} frames, {seconds:g} s simulated, log on): "
+              f"p50 {statistics.median(ticks):.3f} ms, p99 {p99:.3f} ms, "
+              f"max {max(ticks):.3f} ms "
+              f"(target p99 < {P99_TARGET_MS} ms: {'met' if p99 < P99_TARGET_MS else 'MISSED'})")
 
 
 def _search() -> int:

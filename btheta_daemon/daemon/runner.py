@@ -107,7 +107,8 @@ class RunResult:
     stats: PlannerStats | None
     trajectory: list[tuple[float, float]]
     events: list[SafetyEvent] = field(default_factory=list)
-    tick_times: list[float] = field(default_factory=list)
+    tick_times: list[float] = field(default_factory=list)  # wall s per frame (measure_ticks)
+    tick_cpu_times: list[float] = field(default_factory=list)  # the same in thread CPU s
 
 
 class Daemon:
@@ -136,6 +137,7 @@ class Daemon:
         self._values: Mapping[int, int] = {}
         self._events: list[SafetyEvent] = []
         self._tick_times: list[float] | None = [] if measure_ticks else None
+        self._tick_cpu_times: list[float] = []
         self.actions = 0
         self.planner_time = 0.0
         self.state = "idle"
@@ -277,7 +279,7 @@ class Daemon:
             planner_time=self.planner_time, actions=self.actions, frames=self.pilot.frames,
             stream=self.conn.parser.stats, stats=self.planner.stats,
             trajectory=self.recorder.trajectory, events=self._events,
-            tick_times=self._tick_times or [])
+            tick_times=self._tick_times or [], tick_cpu_times=self._tick_cpu_times)
 
     # --- planner task -----------------------------------------------------------
     async def _think(self, fn: Callable[..., Action], *args: Any) -> Action:
@@ -327,6 +329,7 @@ class Daemon:
     # --- per frame (runs in the reader task) --------------------------------------
     async def _on_frame(self, frame: SensorFrame) -> None:
         start = time.perf_counter() if self._tick_times is not None else 0.0
+        cpu = time.thread_time() if self._tick_times is not None else 0.0
         now = self.clock.now()
         tick = self.pilot.on_frame(frame, now)
         await self.conn.drive(tick.command)
@@ -347,6 +350,8 @@ class Daemon:
         self._periodic(now)
         if self._tick_times is not None:
             self._tick_times.append(time.perf_counter() - start)
+            # CPU time too: on a shared machine the wall figure is mostly being preempted.
+            self._tick_cpu_times.append(time.thread_time() - cpu)
         if self.lockstep:
             await self._lockstep_yield(bool(tick.events))
 
