@@ -25,6 +25,7 @@ from btheta_daemon.daemon.checkpoint import (
 )
 from btheta_daemon.daemon.clock import Clock, MonotonicClock
 from btheta_daemon.daemon.connection import RobotConnection
+from btheta_daemon.daemon.log_extras import log_world, source_metadata
 from btheta_daemon.daemon.mcap_log import McapLog
 from btheta_daemon.daemon.mcap_writer import run_metadata
 from btheta_daemon.daemon.notify import Notifier
@@ -71,7 +72,10 @@ def map_record(map_path: Path | None) -> dict[str, str]:
 
 
 def open_log(config: Config, directory: Path, run_id: str, **extra: str) -> McapLog:
-    metadata = run_metadata(render_config(config), config.planner.seed, **extra)
+    # Every log names the code that wrote it, so `replay --check` can tell an edited
+    # install from a real divergence.
+    metadata = run_metadata(render_config(config), config.planner.seed,
+                            **{**source_metadata(), **extra})
     return McapLog(directory, run_id, metadata,
                    rotate_bytes=int(config.log.rotate_mb * _MB),
                    flush_interval=config.log.flush_interval,
@@ -153,6 +157,8 @@ class SimSession:
             start=f"{pose.x},{pose.y},{pose.theta}", faults=fault_text,
             planner_seed=str(seed),  # the planner's seed here, not config.planner.seed
             **map_record(map_path))
+        if self.log is not None:
+            log_world(self.log, world, self.robot.time)
         robot = self.robot
         # The odometry frame starts at the start pose with the map's axes, like the ideal
         # executor's planner frame, so both runs plan the same lanes.

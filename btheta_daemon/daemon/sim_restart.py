@@ -24,7 +24,7 @@ import structlog
 
 from btheta_daemon.config import Config
 from btheta_daemon.daemon.checkpoint import Checkpoint, CheckpointStore, resume_metadata
-from btheta_daemon.daemon.log_extras import log_world, source_metadata
+from btheta_daemon.daemon.log_extras import log_world
 from btheta_daemon.daemon.mcap_log import McapLog
 from btheta_daemon.daemon.outcome import checkpoint_status
 from btheta_daemon.daemon.runner import Daemon, RunResult
@@ -130,8 +130,7 @@ class RestartingSimSession:
         mcap = open_log(self.config, self.log_dir, name, map=self.world.name,
                         start=f"{self.start.x},{self.start.y},{self.start.theta}",
                         faults=self.faults.model_dump_json(), planner_seed=str(self.seed),
-                        **map_record(self.map_path), **resume_metadata(resume),
-                        **source_metadata())
+                        **map_record(self.map_path), **resume_metadata(resume))
         log_world(mcap, self.world, self.robot.time)
         self.logs.append(mcap)
         return mcap
