@@ -22,7 +22,8 @@ _FAULTS: dict[str, str] = {
     EventKind.STUCK.value: "fault: stuck (no progress)",
 }
 # Checkpoint statuses of ended runs worth keeping: not resumed by a restart, but saved.
-KEEP = {EventKind.LOW_BATTERY.value: "low battery", EventKind.LINK_LOST.value: "link lost"}
+KEEP = {EventKind.LOW_BATTERY.value: "low battery", EventKind.LINK_LOST.value: "link lost",
+        EventKind.STUCK.value: "stuck"}
 
 
 def _kind(reason: str) -> str:

@@ -11,6 +11,7 @@ act on, and whether the run must end. It reads packet values by id (the SensorFr
 from __future__ import annotations
 
 import enum
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -74,6 +75,12 @@ class SafetyParams:
     # Only a command at least this fast (mm/s, both wheels) must show progress: a creeping
     # wheel at the end of a profile may be below what the stasis sensor notices.
     stuck_min_speed: int = 40
+    # This many stuck events within stuck_window seconds: the robot is wedged where its
+    # touch sensors cannot tell the planner (measured: a wedged run on paper-300-01 got one
+    # every ~7 s for 3 h until the battery ran low; a healthy room run, 4 in an hour).
+    # End the run with its state saved instead of pushing against the wedge forever.
+    stuck_repeats: int = 10
+    stuck_window: float = 120.0
     # Below this share of capacity the robot must still be able to reach its dock.
     low_battery: float = 0.10
     # Battery readings wander a little; require the low value this long.
@@ -101,6 +108,7 @@ class SafetySupervisor:
         self._low_since: float | None = None
         self._cliff_since: float | None = None
         self._stuck_reported = False
+        self._stuck_times: deque[float] = deque()
         self.end_reason: str | None = None
 
     @property
@@ -220,6 +228,18 @@ class SafetySupervisor:
             events.append(SafetyEvent(EventKind.STUCK, now,
                                       f"driving forward without progress for "
                                       f"{now - self._no_progress_since:.1f} s"))
+            self._check_wedged(now, events)
+
+    def _check_wedged(self, now: float, events: list[SafetyEvent]) -> None:
+        times = self._stuck_times
+        times.append(now)
+        while times and now - times[0] > self._p.stuck_window:
+            times.popleft()
+        if len(times) >= self._p.stuck_repeats:
+            detail = (f"wedged: {len(times)} times without progress in "
+                      f"{self._p.stuck_window:.0f} s; free the robot and start the run again")
+            self._end(f"{EventKind.STUCK.value}: {detail}")
+            events.append(SafetyEvent(EventKind.STUCK, now, detail, fatal=True))
 
     def _check_battery(self, values: Mapping[int, int], now: float,
                        events: list[SafetyEvent]) -> None:

@@ -136,3 +136,36 @@ def test_battery_blip_does_not_end_the_run() -> None:
     sup.on_frame({**QUIET, 25: 100}, 0.0, FORWARD)
     sup.on_frame(QUIET, 0.5, FORWARD)
     assert not sup.on_frame({**QUIET, 25: 100}, 1.2, FORWARD).end_run
+
+
+def _push(sup: SafetySupervisor, start: float, seconds: float) -> list[SafetyEvent]:
+    """Drive forward with the stasis wheel still for `seconds`, then turn for a second."""
+    events: list[SafetyEvent] = []
+    frames = int(seconds / DT)
+    for i in range(frames):
+        events += sup.on_frame({**QUIET, 58: 0}, start + i * DT, FORWARD).events
+    for i in range(int(1.0 / DT)):
+        events += sup.on_frame(QUIET, start + seconds + i * DT, WheelCommand(100, -100)).events
+    return events
+
+
+def test_a_robot_stuck_again_and_again_is_wedged_and_the_run_ends() -> None:
+    sup = _supervisor()
+    events: list[SafetyEvent] = []
+    t = 0.0
+    for _ in range(9):  # nine stucks in a short while: each reported, the run goes on
+        events += _push(sup, t, 0.5)
+        t += 2.0
+    assert [e.kind for e in events] == [EventKind.STUCK] * 9
+    assert not any(e.fatal for e in events) and sup.end_reason is None
+    events = _push(sup, t, 0.5)
+    assert events[-1].fatal and "wedged" in events[-1].detail
+    assert sup.end_reason is not None and sup.end_reason.startswith("stuck")
+    assert sup.permit(FORWARD).is_stop
+
+
+def test_stucks_far_apart_never_end_the_run() -> None:
+    sup = _supervisor()
+    for k in range(30):  # one a minute and a half: a healthy run bumping now and then
+        _push(sup, k * 90.0, 0.5)
+    assert sup.end_reason is None
