@@ -37,6 +37,9 @@ class ClearanceLike(Protocol):
     def free_travel(self, x: float, y: float, heading: float, distance: float,
                     radius: float) -> float: ...
 
+    def contact_points(self, x: float, y: float, reach: float
+                       ) -> list[tuple[float, float]]: ...
+
 
 class Nearest:
     """Clearance.nearest_point with a one-entry memo: a tick asks about the same point
@@ -127,13 +130,22 @@ def move_disc(nearest: Nearest, x: float, y: float, nx: float, ny: float,
 
 def bump_bits(nearest: Nearest, x: float, y: float, theta: float,
               radius: float) -> tuple[bool, bool]:
-    """(left, right) bumper switches pressed by the obstacle nearest the disc."""
-    free, qx, qy = nearest(x, y)
+    """(left, right) bumper switches pressed by the obstacles touching the disc.
+
+    Every contact counts, not only the nearest: wedged in a corner, the obstacle beside the
+    disc may be the nearest while the one the bumper presses lies ahead."""
+    free = nearest(x, y)[0]
     if free > radius + BUMPER_TRAVEL:
         return False, False
-    angle = math.remainder(math.atan2(qy - y, qx - x) - theta, math.tau)
-    if abs(angle) > BUMPER_HALF_ARC:
-        return False, False
-    if abs(angle) <= BUMP_BOTH_ARC:
-        return True, True
-    return (True, False) if angle > 0.0 else (False, True)
+    left = right = False
+    for qx, qy in nearest.clearance.contact_points(x, y, radius + BUMPER_TRAVEL):
+        angle = math.remainder(math.atan2(qy - y, qx - x) - theta, math.tau)
+        if abs(angle) > BUMPER_HALF_ARC:
+            continue
+        if abs(angle) <= BUMP_BOTH_ARC:
+            return True, True
+        if angle > 0.0:
+            left = True
+        else:
+            right = True
+    return left, right

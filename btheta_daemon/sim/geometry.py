@@ -292,6 +292,18 @@ class Clearance:
         d, qu, qv = self._nearest_px(u, v)
         return d * self._res, self._ox + qu * self._res, self._oy + qv * self._res
 
+    def contact_points(self, x: float, y: float, reach: float) -> list[tuple[float, float]]:
+        """The nearest point of every occupied square within reach (metres) of (x, y), map
+        frame: a disc wedged between two obstacles touches both, and its bumper feels any
+        of them, not only the nearest."""
+        u, v = self._to_px(x, y)
+        limit = reach / self._res
+        a, b = self._candidates(u, v, u, v, limit + 1.0)
+        qa, qb = np.clip(u, a, a + 1.0), np.clip(v, b, b + 1.0)
+        near = np.hypot(qa - u, qb - v) <= limit
+        return [(self._ox + float(qu) * self._res, self._oy + float(qv) * self._res)
+                for qu, qv in zip(qa[near], qb[near], strict=True)]
+
     def distance(self, x: float, y: float) -> float:
         """Distance in metres from (x, y) to the nearest occupied square (0 inside one)."""
         return self.nearest_point(x, y)[0]
