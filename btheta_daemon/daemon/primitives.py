@@ -73,7 +73,7 @@ class MotionParams:
     # this many times at most until one spin tells the scale, at this wheel speed (slow,
     # so a switch transition is placed within a fraction of a degree).
     calibration_spins: int = 3
-    calibration_turn_speed: float = 0.05
+    calibration_turn_speed: float = 0.025
 
 
 def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:
