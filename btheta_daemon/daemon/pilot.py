@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from btheta_daemon.coverage.actions import Action, Observation
 from btheta_daemon.daemon.motion import Contact, MotionController
@@ -33,8 +33,6 @@ _BUMP_LEFT = 0x02
 # front-right light bumpers. The outer two (bits 0 and 5, about 65 degrees off the heading)
 # see a wall the robot drives along, which is not a reason to slow down.
 _LIGHT_AHEAD = 0b011110
-# Packet 58 bit 0 (spec p. 32): the robot is making forward progress.
-_STASIS = 58
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,9 +76,6 @@ class Pilot:
         self._progress_pose = self.pose
         self._mode_offset: int | None = None
         self.frames = 0
-        # Where a bump first showed, when that frame was held back (daemon/resync.py):
-        # the contact of the next frame that confirms it happened there.
-        self.contact_at: Pose | None = None
 
     def to_planner(self, odom: Pose) -> Pose:
         x = self._cos * odom.x - self._sin * odom.y + self._dx
@@ -100,14 +95,10 @@ class Pilot:
         self.frames += 1
         self.pose = self.to_planner(self.odometry.update(frame))
         contact = contact_of(frame)
-        at, self.contact_at = self.contact_at, None
-        if at is not None and contact.side is not None:
-            contact = replace(contact, at=at)
         if self._stuck:  # no progress while driving: a contact ahead, where progress stopped
             self._stuck = False
-            contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose,
-                              felt=False)
-        elif (frame.values.get(_STASIS, 1) & 1) or not self._driving:
+            contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose)
+        elif (frame.values.get(58, 1) & 1) or not self._driving:
             self._progress_pose = self.pose
         observation = None
         if self.paused or (not self.safety.motion_allowed and not contact.side):
@@ -120,9 +111,6 @@ class Pilot:
             step = self.motion.step(self.pose, contact)
             if step.correction is not None:
                 self.adopt(step.correction)
-            if step.turn_scale is not None:
-                self.odometry.calibrate(step.turn_scale)
-                self.pose = self.to_planner(self.odometry.pose)
             wanted, observation = step.command, step.observation
         verdict = self.safety.on_frame(frame.values, now, wanted)
         command = self.safety.permit(wanted)

@@ -69,11 +69,6 @@ class MotionParams:
     cross_track_gain: float = 8.0
     settle_frames: int = 40
     max_turn_attempts: int = 4
-    # Turn-scale calibration (daemon/calibration.py): spin in place at a front contact,
-    # this many times at most until one spin tells the scale, at this wheel speed (slow,
-    # so a switch transition is placed within a fraction of a degree).
-    calibration_spins: int = 3
-    calibration_turn_speed: float = 0.025
 
 
 def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:

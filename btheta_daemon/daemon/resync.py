@@ -35,8 +35,6 @@ from btheta_daemon.pose import Pose, wrap_angle
 MAX_WHEEL_SPEED = MAX_WHEEL_MM_S / 1000.0
 GAP_SLACK = 0.05
 _ENC_LEFT, _ENC_RIGHT = 43, 44
-# Packet 7 bits 0/1: the bumper switches (spec p. 23).
-_BUMPS, _BUMP_BITS = 7, 0x03
 
 
 class MarkSink(Protocol):
@@ -110,7 +108,6 @@ class ResyncPilot(Pilot):
             if verdict is Verdict.SUSPECT:
                 self._hold()
                 self._command = STOP
-                self._note_suspect(frame)
             return Tick(self.pose, self._command, None, (), False, False)
         if self._gap is not None:
             self._rebase(frame, self._gap, now)
@@ -127,18 +124,6 @@ class ResyncPilot(Pilot):
             self._marks.on_frame(self._last)
         return tick
 
-    def _note_suspect(self, frame: SensorFrame) -> None:
-        """A held frame's counts passed the guard: integrate them (the next frame's delta
-        would include them anyway), and if the frame shows a bump, remember where: the
-        switch closed during this frame's tick, and the wheels turn on against the
-        obstacle for the frame that confirms it (phantom motion the contact pose must
-        not include)."""
-        if self._gap is not None:
-            return  # the baseline is re-anchored on the next good frame
-        self.pose = self.to_planner(self.odometry.update(frame))
-        if frame.values.get(_BUMPS, 0) & _BUMP_BITS and self.contact_at is None:
-            self.contact_at = self.pose
-
     def _rebase(self, frame: SensorFrame, mark: PoseMark, now: float) -> None:
         pose = mark.pose
         counts = _counts(frame)
@@ -151,7 +136,7 @@ class ResyncPilot(Pilot):
         self.guard.reset()
         # A fresh odometry whose frame has its origin at `pose` and its x axis along
         # pose.theta: the next update returns the origin, i.e. exactly `pose`.
-        self.odometry = Odometry(self.model, turn_scale=self.odometry.turn_scale)
+        self.odometry = Odometry(self.model)
         self._heading = pose.theta
         self._cos, self._sin = math.cos(pose.theta), math.sin(pose.theta)
         self._dx, self._dy = pose.x, pose.y
