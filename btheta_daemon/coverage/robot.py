@@ -23,6 +23,7 @@ from btheta_daemon.coverage.actions import (
     Observation,
     Rotate,
 )
+from btheta_daemon.coverage.boundary_loop import point_segment_distance
 from btheta_daemon.coverage.model_b import ModelB
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.params import PlannerParams, StatsAccumulator
@@ -101,7 +102,7 @@ class Robot:
             return
         start = pending[0]
         if len(pending) < SWEEP_CHORD_POINTS and all(
-                _point_segment_distance(p, start, b) <= SWEEP_CHORD_TOLERANCE
+                point_segment_distance(p, start, b) <= SWEEP_CHORD_TOLERANCE
                 for p in pending[1:]):
             pending.append(b)
             return
@@ -211,13 +212,3 @@ def _cut(path: list[tuple[float, float]], length: float) -> list[tuple[float, fl
         out.append(b)
         left -= seg
     return out
-
-
-def _point_segment_distance(p: tuple[float, float], a: tuple[float, float],
-                            b: tuple[float, float]) -> float:
-    ax, ay = b[0] - a[0], b[1] - a[1]
-    length2 = ax * ax + ay * ay
-    if length2 == 0.0:
-        return math.dist(p, a)
-    u = max(0.0, min(1.0, ((p[0] - a[0]) * ax + (p[1] - a[1]) * ay) / length2))
-    return math.dist(p, (a[0] + u * ax, a[1] + u * ay))

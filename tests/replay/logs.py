@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import base64
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -113,3 +114,16 @@ def rewrite(source: Path, content: list[Message], directory: Path, run_id: str,
             topic, t, obj, schema = change(i, message)
             log.write(topic, t, obj, schema)
     return log.paths_written[0]
+
+
+def flip_command_byte(target: int, index: int, mask: int) -> Callable[[int, Message], Message]:
+    """A `rewrite` edit: message `target` (an /oi/commands record) with byte `index` of its
+    command XORed with `mask`, in both its base64 data and its byte list."""
+    def alter(i: int, m: Message) -> Message:
+        if i != target:
+            return m
+        data = bytearray(base64.b64decode(m[2]["data"]))
+        data[index] ^= mask
+        obj = {**m[2], "data": base64.b64encode(bytes(data)).decode(), "bytes": list(data)}
+        return (m[0], m[1], obj, m[3])
+    return alter

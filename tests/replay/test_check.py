@@ -3,7 +3,6 @@ reproduce every logged command; one altered command byte is caught."""
 
 from __future__ import annotations
 
-import base64
 import re
 from pathlib import Path
 
@@ -12,7 +11,7 @@ from typer.testing import CliRunner
 from btheta_daemon.cli import app
 from btheta_daemon.replay.check import check_run
 from btheta_daemon.replay.source import open_run
-from tests.replay.logs import Message, Recorded, rewrite
+from tests.replay.logs import Message, Recorded, flip_command_byte, rewrite
 
 DRIVE_DIRECT = 145
 
@@ -49,13 +48,7 @@ def test_one_altered_command_byte_is_the_first_divergence(
     target = _moving_drive(ms, len(ms) // 2)
     _, t, original, _ = ms[target]
 
-    def alter(i: int, m: Message) -> Message:
-        if i != target:
-            return m
-        data = bytearray(base64.b64decode(m[2]["data"]))
-        data[-1] ^= 0x01  # left wheel velocity, low byte
-        obj = {**m[2], "data": base64.b64encode(bytes(data)).decode(), "bytes": list(data)}
-        return (m[0], m[1], obj, m[3])
+    alter = flip_command_byte(target, -1, 0x01)  # left wheel velocity, low byte
 
     altered = rewrite(recorded.log, ms, tmp_path, "altered", alter)
     out = CliRunner().invoke(app, ["replay", str(altered), "--check"])

@@ -4,7 +4,6 @@ log carries, and an altered command or journal in it is caught."""
 
 from __future__ import annotations
 
-import base64
 import json
 from pathlib import Path
 
@@ -16,7 +15,14 @@ from btheta_daemon.daemon.log_extras import SOURCE_KEY
 from btheta_daemon.daemon.mcap_log import McapLog
 from btheta_daemon.replay.check import check_run
 from btheta_daemon.replay.source import open_run
-from tests.replay.logs import BIG, Message, Restarted, messages, metadata, rewrite
+from tests.replay.logs import (
+    BIG,
+    Restarted,
+    flip_command_byte,
+    messages,
+    metadata,
+    rewrite,
+)
 
 DRIVE_DIRECT = 145
 
@@ -52,13 +58,7 @@ def test_an_altered_command_after_the_restart_is_caught(restarted: Restarted,
               and m[2]["bytes"][0] == DRIVE_DIRECT and m[2]["bytes"][2]]
     target = moving[len(moving) // 3]
 
-    def alter(i: int, m: Message) -> Message:
-        if i != target:
-            return m
-        data = bytearray(base64.b64decode(m[2]["data"]))
-        data[2] ^= 0x04  # right wheel velocity, low byte
-        obj = {**m[2], "data": base64.b64encode(bytes(data)).decode(), "bytes": list(data)}
-        return (m[0], m[1], obj, m[3])
+    alter = flip_command_byte(target, 2, 0x04)  # right wheel velocity, low byte
 
     altered = rewrite(restarted.restarted, ms, tmp_path, "altered", alter)
     out = CliRunner().invoke(app, ["replay", str(altered), "--check"])
