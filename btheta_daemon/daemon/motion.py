@@ -8,11 +8,11 @@ running that nobody watches.
 
 Contact semantics follow the ideal executor: an Advance ends at the first contact, reporting
 the side and the distance travelled to the contact, and the robot stays in contact (the
-reported pose is the contact pose, the phantom odometry of wheels turning against the wall
-removed). An Advance that starts with the bumper already pressed ends at once with
-travelled 0, as the ideal executor's does when its disc is moved into the obstacle it
-touches. Only a cliff makes the robot back off: the stopping distance past the edge plus
-`params.backoff`.
+reported pose is the contact pose plus any slide along the obstacle, the phantom odometry of
+wheels turning against the wall removed). An Advance that starts with the bumper already
+pressed ends at once with travelled 0, as the ideal executor's does when its disc is moved
+into the obstacle it touches. Only a cliff makes the robot back off: the stopping distance
+past the edge plus `params.backoff`.
 """
 
 from __future__ import annotations
@@ -95,6 +95,7 @@ class _Hit:
     progress: float  # along the segment when the contact was felt
     pose: Pose  # where the contact was felt
     blocked: bool  # a bumper (the robot cannot go on), not only a cliff sensor
+    felt: bool  # by the bumper switches (not inferred from stasis)
 
 
 class MotionController:
@@ -178,7 +179,8 @@ class MotionController:
         if contact.at is not None:
             progress = max(0.0, min(progress, seg.progress(contact.at)))
         where = contact.at if contact.at is not None else pose
-        self._hit = _Hit(side, self._travelled + progress, progress, where, blocked)
+        self._hit = _Hit(side, self._travelled + progress, progress, where, blocked,
+                         felt=contact.at is None)
         seg.stop()
 
     def _segment_done(self, pose: Pose) -> Pose | None:
@@ -201,13 +203,36 @@ class MotionController:
             # in contact, as the ideal executor's disc does: the boundary follower's next
             # probe relies on it (a probe into the wall bumps at once, travelled 0).
             self._plan = iter([])
-            return Pose(hit.pose.x, hit.pose.y, pose.theta)
+            return self._slid(hit, pose, seg.heading)
         # Over a cliff edge nothing blocks: back off the stopping distance and the margin.
         coasted = max(0.0, seg.progress(pose) - hit.progress)
         back = Straight(pose, seg.heading, -(coasted + self._p.backoff),
                         self._p.boundary_speed, self._p)
         self._plan = iter([back])
         return None
+
+    def _slid(self, hit: _Hit, pose: Pose, heading: float) -> Pose:
+        """Where the robot is after a blocked contact: the contact pose, plus the part of
+        the motion since then that runs along the obstacle.
+
+        While the wheels stop, a robot touching an obstacle at an angle slides along it
+        (measured on the simulator: nearly all of a grazing contact's wheel travel is real).
+        Dropping that slide, as resetting to the contact pose would, lost about 0.7 mm per
+        side bump; over the thousands of the boundary follower's probes the odometry drifted
+        55 cm on paper-300-01. Only the push into the obstacle is phantom. A single switch
+        says the contact is to that side, at `side_contact_bearing` off the heading; both
+        switches, or a contact inferred from stasis, say it is straight ahead.
+        """
+        if hit.side == "front" or not hit.felt:
+            return Pose(hit.pose.x, hit.pose.y, pose.theta)
+        bearing = self._p.side_contact_bearing
+        normal = heading + (bearing if hit.side == "left" else -bearing)
+        nx, ny = math.cos(normal), math.sin(normal)
+        dx, dy = pose.x - hit.pose.x, pose.y - hit.pose.y
+        into = dx * nx + dy * ny
+        if into > 0.0:
+            dx, dy = dx - into * nx, dy - into * ny
+        return Pose(hit.pose.x + dx, hit.pose.y + dy, pose.theta)
 
     def _finish(self, pose: Pose) -> Observation:
         hit = self._hit

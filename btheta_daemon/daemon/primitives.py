@@ -69,6 +69,11 @@ class MotionParams:
     cross_track_gain: float = 8.0
     settle_frames: int = 40
     max_turn_attempts: int = 4
+    # Where a contact felt by one bumper switch is taken to be, off the heading (rad). The
+    # Create's switches split the front arc (about +-85 degrees, both close within about 15
+    # of straight ahead); the boundary follower's grazing probes touch far out on the arc.
+    # Measured on paper-300-01 through the daemon: 70 degrees, 99.83 % coverage.
+    side_contact_bearing: float = math.radians(70.0)
 
 
 def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:

@@ -138,6 +138,19 @@ def test_bump_reports_side_and_distance_and_stays_in_contact(angle: float,
     assert error < (0.004 if light_bumper else 0.01 if obs.side == "front" else 0.05)
 
 
+@given(st.floats(math.radians(60), math.radians(80)), st.booleans())
+@settings(max_examples=20, deadline=None)
+def test_grazing_bump_keeps_the_slide_along_the_wall(angle: float, left: bool) -> None:
+    # The boundary follower's probes touch far out on the bumper's arc. While the wheels
+    # stop, the robot slides along the wall: that travel is real, only the push into the
+    # wall is phantom. Resetting to the contact pose instead was 4 mm off per probe.
+    heading = -angle if left else angle
+    robot = KinematicRobot(pose=Pose(0.0, 0.0, heading), wall_x=0.5)
+    obs, _ = run(robot, Advance(5.0, "boundary"))
+    assert isinstance(obs, Bumped) and obs.side == ("left" if left else "right")
+    assert math.hypot(obs.pose.x - robot.pose.x, obs.pose.y - robot.pose.y) < 0.0015
+
+
 @given(st.floats(-1.2, 1.2))
 @settings(max_examples=15, deadline=None)
 def test_advance_into_a_touched_wall_bumps_at_once(angle: float) -> None:
