@@ -37,6 +37,10 @@ SIDE_CELLS = {"E": ("NE", "E", "SE"), "W": ("NW", "W", "SW")}
 # cell centres leave a scallop unless the boundary sweep reached it.
 PROBE_SAMPLE_ACROSS = (-0.9, 0.9)
 PROBE_SAMPLE_AHEAD = (0.5, 0.8)
+# The most cells a lane-end hook covers beyond a new column's entry point: each costs a
+# diameter twice, against a region of its own later (a backtracking trip of 2-15 d); 3 and
+# 6 measured alike on the bench maps, 3 keeps the detours short.
+HOOK_CELLS = 3
 
 
 def direction_order(model: ModelM, cell: Cell, vertical: str, side: str) -> list[str]:
@@ -139,19 +143,86 @@ def boustrophedon(robot: Robot, mover: Mover, cell: Cell, vertical: str = "N",
 
     Each failed try marks its cell blocked (and may have run a boundary loop that taught
     more), so the order is ranked again after every try; the loop ends because every try
-    either covers a cell or blocks one.
+    either covers a cell or blocks one (a dogleg is tried once per cell and direction).
     """
+    tried: set[tuple[Cell, str]] = set()
     while True:
         order = direction_order(robot.m, cell, vertical, side)
         if (not order or order[0] != vertical) and _needs_probe(robot, cell, vertical):
             yield from _probe(robot, cell, vertical)
         if not order:
-            return cell
+            dogleg = _dogleg(robot.m, cell, vertical, side, tried)
+            if dogleg is None:
+                return cell
+            name, via = dogleg
+            tried.add((cell, name))
+            if (yield from _move_via(robot, mover, cell, via, step(cell, name))):
+                vertical, side = next_heading_state(name, vertical, side)
+                cell = step(cell, name)
+                yield from _hook(robot, mover, cell, VERTICAL_OPPOSITE[vertical])
+            continue
         name = order[0]
         target = step(cell, name)
         if (yield from mover.move(cell, target, "boustrophedon")):
             vertical, side = next_heading_state(name, vertical, side)
             cell = target
+            if name not in VERTICAL_OPPOSITE:
+                yield from _hook(robot, mover, cell, VERTICAL_OPPOSITE[vertical])
+
+
+def _dogleg(model: ModelM, cell: Cell, vertical: str, side: str,
+            tried: set[tuple[Cell, str]]) -> tuple[str, Cell] | None:
+    """At what would be an ending point, an open diagonal neighbour left out only because a
+    diagonal move would graze a known obstacle, reached instead through the covered cell
+    beside it (two orthogonal steps): the name of the diagonal and the cell to pass."""
+    order = [vertical, VERTICAL_OPPOSITE[vertical], *LATERAL[(vertical, side)],
+             *LATERAL[(vertical, "W" if side == "E" else "E")]]
+    for name in order:
+        if len(name) != 2 or model.is_blocked(step(cell, name)) or (cell, name) in tried:
+            continue
+        for via_name in (name[0], name[1]):
+            via = step(cell, via_name)
+            if via in model.covered:
+                return name, via
+    return None
+
+
+def _move_via(robot: Robot, mover: Mover, cell: Cell, via: Cell, target: Cell
+              ) -> Behaviour[bool]:
+    """Drive to the covered cell via, then on to target; back to cell when that fails."""
+    here = robot.m.centre(cell)
+    obs = yield from robot.drive_to(robot.m.centre(via), "boustrophedon")
+    if isinstance(obs, Bumped):
+        yield from robot.drive_to(here, "boustrophedon")
+        return False
+    if (yield from mover.move(via, target, "boustrophedon")):
+        return True
+    yield from robot.drive_to(here, "boustrophedon")
+    return False
+
+
+def _hook(robot: Robot, mover: Mover, cell: Cell, way: str, limit: int = HOOK_CELLS
+          ) -> Behaviour[None]:
+    """After a lateral move into a new column, cover the cells of that column beyond the
+    entry point in the old lane's direction first (up to HOOK_CELLS), then drive back to
+    the entry cell: the lane then sweeps the column the other way. Left alone those cells
+    become one-cell regions the robot must come back for later."""
+    start = robot.m.centre(cell)
+    here = cell
+    column: list[tuple[float, float]] = []
+    for _ in range(limit):
+        ahead = step(here, way)
+        if robot.m.is_blocked(ahead):
+            break
+        if not (yield from mover.move(here, ahead, "boustrophedon")):
+            break
+        here = ahead
+        column.append(robot.m.centre(here))
+    if not column:
+        return
+    if _needs_probe(robot, here, way):
+        yield from _probe(robot, here, way)
+    yield from robot.follow([*column[-2::-1], start], "boustrophedon")
 
 
 def _needs_probe(robot: Robot, cell: Cell, vertical: str) -> bool:

@@ -11,7 +11,8 @@ it: at most GAP_TRIP_DIAMETERS_PER_CELL diameters of travel per raster cell it h
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from functools import partial
 from itertools import pairwise
 from typing import TYPE_CHECKING
 
@@ -54,6 +55,14 @@ class GapSweep:
         self._sides: SideCache = {}
         self._arrays: dict[int, np.ndarray] = {}
         self._trees: dict[int, cKDTree] = {}
+        # The way back from a large patch's cover to the cell it was entered from, driven
+        # only when another patch needs the robot back on M: after the last one it stays.
+        self._home: list[Callable[[], Behaviour[object]]] = []
+
+    def _go_home(self) -> Behaviour[None]:
+        legs, self._home = self._home, []
+        for leg in legs:
+            yield from leg()
 
     def _tree(self, points: list[tuple[float, float]]) -> cKDTree:
         """A boundary path's k-d tree, built once."""
@@ -97,6 +106,7 @@ class GapSweep:
                     anchors.setdefault(aimed[0], []).append((key, aimed[1]))
             if not anchors:
                 return here
+            yield from self._go_home()
             here = yield from self.planner.recentre(here)
             result = self.planner.search(here, list(anchors))
             if result is None:
@@ -126,6 +136,7 @@ class GapSweep:
         """From cell here (its centre), sweep one patch and come back. A small one near
         here is driven onto from here, else along a followed boundary. A large one is
         entered along followed boundaries, nearest ways in first, else from here."""
+        yield from self._go_home()
         robot = self.planner.robot
         near = self._near(here, gap)
         large = gap.cells >= LARGE_GAP_CELLS
@@ -145,15 +156,21 @@ class GapSweep:
             # back the same way.
             yield from robot.follow(route, "backtracking")
             entered = yield from self._enter(gap, large, drive_first=False)
-            yield from self.planner.mover.return_to(route[-1], robot.xy, "boustrophedon")
-            yield from robot.follow([*route[::-1][1:], robot.m.centre(here)], "backtracking")
+            back = [*route[::-1][1:], robot.m.centre(here)]
+            self._home.append(partial(self._return_to, route[-1]))
+            self._home.append(partial(robot.follow, back, "backtracking"))
             if entered:
                 return
+            yield from self._go_home()
         if near and large:
             robot.stats.gap_visits += 1
             yield from self._enter(gap, large, drive_first=True)
-            yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
-                                                    "boustrophedon")
+            self._home.append(partial(self._return_to, robot.m.centre(here)))
+
+    def _return_to(self, point: tuple[float, float]) -> Behaviour[bool]:
+        """Back to point from where the robot is (by where it is, when the line bumps)."""
+        robot = self.planner.robot
+        return (yield from self.planner.mover.return_to(point, robot.xy, "boustrophedon"))
 
     def _enter(self, gap: Gap, large: bool, drive_first: bool) -> Behaviour[bool]:
         """Drive onto a small patch. Cover a large one on a grid of its own, laid where the
@@ -172,6 +189,7 @@ class GapSweep:
             yield from self._cover_on_new_grid()
             if self._swept_share(gap) - before >= ENTERED_SHARE:
                 return True
+            yield from self._go_home()
         return False
 
     def _swept_share(self, gap: Gap) -> float:
@@ -237,6 +255,16 @@ class GapSweep:
             robot.stats.starting_points.append(robot.xy)
             end = yield from boustrophedon(robot, self.planner.mover, (0, 0))
             end = yield from self.planner.cover(end)
+        finally:
+            robot.m = old
+        self._home.append(partial(self._back_to_origin, new, end))
+
+    def _back_to_origin(self, new: ModelM, end: Cell) -> Behaviour[None]:
+        """From the end of a cover on a grid of its own back to where it was laid."""
+        robot = self.planner.robot
+        old = robot.m
+        robot.m = new
+        try:
             if end != (0, 0):
                 home = self.planner.search(end, [(0, 0)])
                 if home is not None:
