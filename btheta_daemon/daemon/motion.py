@@ -31,6 +31,7 @@ from btheta_daemon.coverage.actions import (
     Observation,
     Rotate,
 )
+from btheta_daemon.daemon.calibration import SpinCalibration
 from btheta_daemon.daemon.primitives import (
     STOP,
     MotionParams,
@@ -61,6 +62,8 @@ class Contact:
     # Where the contact really happened when known better than the current odometry (a
     # stuck robot: the pose where forward progress stopped).
     at: Pose | None = None
+    # The bumper switches themselves say so (False: a contact inferred from no progress).
+    felt: bool = True
 
     @property
     def side(self) -> BumpSide | None:
@@ -86,6 +89,8 @@ class MotionStep:
     command: WheelCommand
     observation: Observation | None = None
     correction: Pose | None = None
+    # A turn scale measured this frame (daemon/calibration.py) for the odometry to adopt.
+    turn_scale: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,7 +100,7 @@ class _Hit:
     progress: float  # along the segment when the contact was felt
     pose: Pose  # where the contact was felt
     blocked: bool  # a bumper (the robot cannot go on), not only a cliff sensor
-    felt: bool  # by the bumper switches (not inferred from stasis)
+    felt: bool  # the bumper switches themselves (not a contact inferred from stasis)
 
 
 class MotionController:
@@ -113,6 +118,8 @@ class MotionController:
         # measured heading, which is up to a tolerance off (the ideal executor's geometry).
         self._aim: float | None = None
         self._pose_now = Pose(0.0, 0.0, 0.0)
+        self._spins = 0  # calibration spins made
+        self.calibrated = False
 
     @property
     def busy(self) -> bool:
@@ -160,10 +167,18 @@ class MotionController:
                     return MotionStep(STOP, self._finish(pose), correction)
             if isinstance(self._current, Straight):
                 self._current.slow = contact.near
+            elif isinstance(self._current, SpinCalibration):
+                self._current.switches = (contact.bump_left, contact.bump_right)
             command = self._current.step(pose)
             if command is not None:
                 return MotionStep(command, None, correction)
+            spin = self._current
             fixed = self._segment_done(pose)
+            if isinstance(spin, SpinCalibration):
+                # Stand still this frame: the odometry adopts the scale before the turn
+                # back to the heading the planner expects.
+                self.calibrated = self.calibrated or spin.scale is not None
+                return MotionStep(STOP, None, correction, turn_scale=spin.scale)
             if fixed is not None:
                 correction = pose = self._pose_now = fixed
 
@@ -180,7 +195,7 @@ class MotionController:
             progress = max(0.0, min(progress, seg.progress(contact.at)))
         where = contact.at if contact.at is not None else pose
         self._hit = _Hit(side, self._travelled + progress, progress, where, blocked,
-                         felt=contact.at is None)
+                         felt=contact.felt)
         seg.stop()
 
     def _segment_done(self, pose: Pose) -> Pose | None:
@@ -202,7 +217,7 @@ class MotionController:
             # where it was when the bumper closed (the contact blocks it). It stays there,
             # in contact, as the ideal executor's disc does: the boundary follower's next
             # probe relies on it (a probe into the wall bumps at once, travelled 0).
-            self._plan = iter([])
+            self._plan = iter(self._calibration(hit, seg.heading))
             return self._slid(hit, pose, seg.heading)
         # Over a cliff edge nothing blocks: back off the stopping distance and the margin.
         coasted = max(0.0, seg.progress(pose) - hit.progress)
@@ -233,6 +248,15 @@ class MotionController:
         if into > 0.0:
             dx, dy = dx - into * nx, dy - into * ny
         return Pose(hit.pose.x + dx, hit.pose.y + dy, pose.theta)
+
+    def _calibration(self, hit: _Hit, heading: float) -> list[Primitive]:
+        """A spin against the obstacle just touched head-on, while the turn scale is not
+        known yet (daemon/calibration.py), then back to the heading of the drive."""
+        if (self.calibrated or self._spins >= self._p.calibration_spins
+                or hit.side != "front" or not hit.felt):
+            return []
+        self._spins += 1
+        return [SpinCalibration(self._p), TurnTo(heading, self._p)]
 
     def _finish(self, pose: Pose) -> Observation:
         hit = self._hit

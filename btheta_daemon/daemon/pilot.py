@@ -33,6 +33,8 @@ _BUMP_LEFT = 0x02
 # front-right light bumpers. The outer two (bits 0 and 5, about 65 degrees off the heading)
 # see a wall the robot drives along, which is not a reason to slow down.
 _LIGHT_AHEAD = 0b011110
+# Packet 58 bit 0 (spec p. 32): the robot is making forward progress.
+_STASIS = 58
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,8 +99,12 @@ class Pilot:
         contact = contact_of(frame)
         if self._stuck:  # no progress while driving: a contact ahead, where progress stopped
             self._stuck = False
-            contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose)
-        elif (frame.values.get(58, 1) & 1) or not self._driving:
+            contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose,
+                              felt=False)
+        elif (frame.values.get(_STASIS, 1) & 1) or (
+                not self._driving and not self.safety.stalled):
+            # Where the robot last really moved: not after drives that made no progress,
+            # whose odometry is all phantom.
             self._progress_pose = self.pose
         observation = None
         if self.paused or (not self.safety.motion_allowed and not contact.side):
@@ -111,6 +117,9 @@ class Pilot:
             step = self.motion.step(self.pose, contact)
             if step.correction is not None:
                 self.adopt(step.correction)
+            if step.turn_scale is not None:
+                self.odometry.calibrate(step.turn_scale)
+                self.pose = self.to_planner(self.odometry.pose)
             wanted, observation = step.command, step.observation
         verdict = self.safety.on_frame(frame.values, now, wanted)
         command = self.safety.permit(wanted)

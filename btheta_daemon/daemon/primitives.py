@@ -74,6 +74,11 @@ class MotionParams:
     # of straight ahead); the boundary follower's grazing probes touch far out on the arc.
     # Measured on paper-300-01 through the daemon: 70 degrees, 99.83 % coverage.
     side_contact_bearing: float = math.radians(70.0)
+    # Turn-scale calibration (daemon/calibration.py): spin in place at a front contact,
+    # this many times at most until one spin tells the scale, at this wheel speed (slow,
+    # so a switch transition is placed within a fraction of a degree).
+    calibration_spins: int = 3
+    calibration_turn_speed: float = 0.05
 
 
 def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:

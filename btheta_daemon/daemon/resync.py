@@ -136,7 +136,7 @@ class ResyncPilot(Pilot):
         self.guard.reset()
         # A fresh odometry whose frame has its origin at `pose` and its x axis along
         # pose.theta: the next update returns the origin, i.e. exactly `pose`.
-        self.odometry = Odometry(self.model)
+        self.odometry = Odometry(self.model, turn_scale=self.odometry.turn_scale)
         self._heading = pose.theta
         self._cos, self._sin = math.cos(pose.theta), math.sin(pose.theta)
         self._dx, self._dy = pose.x, pose.y

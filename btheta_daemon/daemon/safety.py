@@ -33,6 +33,9 @@ WHEEL_OVERCURRENT_MASK = 0b0001_1000
 # (spec p. 32 and p. 38).
 STASIS_PROGRESS = 0x01
 STASIS_DISABLED = 0x02
+# The most one frame adds to the time driven without progress, s: a gap in the stream (a
+# lost link) is not time spent pushing.
+MAX_STALL_STEP = 0.05
 
 
 class EventKind(enum.StrEnum):
@@ -104,12 +107,20 @@ class SafetySupervisor:
         self._last_frame: float | None = None
         self._silent = False
         self._lost = False
-        self._no_progress_since: float | None = None
+        # Seconds driven forward without the stasis sensor seeing progress, since it last
+        # did (turns in between do not reset it), and the frame time it was last updated.
+        self._stalled = 0.0
+        self._stasis_at: float | None = None
         self._low_since: float | None = None
         self._cliff_since: float | None = None
         self._stuck_reported = False
         self._stuck_times: deque[float] = deque()
         self.end_reason: str | None = None
+
+    @property
+    def stalled(self) -> float:
+        """Seconds driven forward without progress since the stasis sensor last saw some."""
+        return self._stalled
 
     @property
     def motion_allowed(self) -> bool:
@@ -213,21 +224,26 @@ class SafetySupervisor:
         stasis = values.get(PKT_STASIS)
         slowest = self._p.stuck_min_speed
         forward = command.right >= slowest and command.left >= slowest
-        if not self._p.stasis or stasis is None or stasis & STASIS_DISABLED or not forward:
-            self._no_progress_since = None
-            self._stuck_reported = False
+        since, self._stasis_at = self._stasis_at, now
+        if not self._p.stasis or stasis is None or stasis & STASIS_DISABLED:
+            self._stalled, self._stuck_reported = 0.0, False
             return
         if stasis & STASIS_PROGRESS:
-            self._no_progress_since = None
+            self._stalled, self._stuck_reported = 0.0, False
+            return
+        if not forward:
+            # A turn between two drives re-arms the report but forgives nothing: a robot
+            # wedged where no switch closes makes no progress drive after short drive, each
+            # shorter than stuck_after (the boundary follower's steps take 0.1-0.3 s).
             self._stuck_reported = False
             return
-        if self._no_progress_since is None:
-            self._no_progress_since = now
-        elif now - self._no_progress_since > self._p.stuck_after and not self._stuck_reported:
+        if since is not None:
+            self._stalled += min(now - since, MAX_STALL_STEP)
+        if self._stalled > self._p.stuck_after and not self._stuck_reported:
             self._stuck_reported = True
             events.append(SafetyEvent(EventKind.STUCK, now,
                                       f"driving forward without progress for "
-                                      f"{now - self._no_progress_since:.1f} s"))
+                                      f"{self._stalled:.1f} s"))
             self._check_wedged(now, events)
 
     def _check_wedged(self, now: float, events: list[SafetyEvent]) -> None:

@@ -63,21 +63,49 @@ def _advance(pose: Pose, distance_m: float, dtheta: float) -> Pose:
 
 
 class Odometry:
-    """Integrates frames into a pose; feed every frame in order (see `update`)."""
+    """Integrates frames into a pose; feed every frame in order (see `update`).
 
-    def __init__(self, model: RobotModel = "create2", initial: Pose | None = None) -> None:
+    `turn_scale` is how many radians the wheels report per true radian of turn (1 for
+    exact geometry; measured by daemon/calibration.py): every turn is divided by it.
+    """
+
+    def __init__(self, model: RobotModel = "create2", initial: Pose | None = None,
+                 turn_scale: float = 1.0) -> None:
         self._model: RobotModel = model
         self._pose = initial if initial is not None else Pose(0.0, 0.0, 0.0)
         self._last: tuple[int, int] | None = None
+        self._turn_scale = turn_scale
+        self._theta0 = self._pose.theta
+        self._turned = 0.0  # net turn the wheels reported since theta0, unscaled, rad
 
     @property
     def pose(self) -> Pose:
         return self._pose
 
+    @property
+    def turn_scale(self) -> float:
+        return self._turn_scale
+
+    def calibrate(self, turn_scale: float) -> None:
+        """Adopt a measured turn scale: from now on, and for the heading turned so far
+        (the position already integrated keeps its error)."""
+        if not turn_scale > 0.0:
+            raise ValueError(f"turn scale {turn_scale} must be positive")
+        self._turn_scale = turn_scale
+        p = self._pose
+        self._pose = Pose(p.x, p.y, wrap_angle(self._theta0 + self._turned / turn_scale))
+
     def reset(self, pose: Pose | None = None) -> None:
-        """Restart from pose (default the origin); the next Create 2 frame re-initialises."""
+        """Restart from pose (default the origin); the next Create 2 frame re-initialises.
+        The turn scale is the robot's and is kept."""
         self._pose = pose if pose is not None else Pose(0.0, 0.0, 0.0)
         self._last = None
+        self._theta0 = self._pose.theta
+        self._turned = 0.0
+
+    def _move(self, distance_m: float, turn: float) -> None:
+        self._turned += turn
+        self._pose = _advance(self._pose, distance_m, turn / self._turn_scale)
 
     def update(self, frame: SensorFrame) -> Pose:
         """The pose after this frame. Create 2: the first frame only records the counts."""
@@ -95,8 +123,7 @@ class Odometry:
         if self._last is not None:
             d_left = counts_to_mm(encoder_delta(self._last[0], left))
             d_right = counts_to_mm(encoder_delta(self._last[1], right))
-            dtheta = (d_right - d_left) / CREATE2_WHEEL_BASE_MM
-            self._pose = _advance(self._pose, (d_left + d_right) / 2.0 / _MM, dtheta)
+            self._move((d_left + d_right) / 2.0 / _MM, (d_right - d_left) / CREATE2_WHEEL_BASE_MM)
         self._last = (left, right)
 
     def _update_distance_angle(self, frame: SensorFrame) -> None:
@@ -104,4 +131,4 @@ class Odometry:
         if distance is None or angle is None:
             raise MissingPacketError(
                 "Create 1 odometry needs packets 19 and 20: stream group 2 or 6")
-        self._pose = _advance(self._pose, distance / _MM, math.radians(angle))
+        self._move(distance / _MM, math.radians(angle))

@@ -22,7 +22,9 @@ from btheta_daemon.daemon.primitives import MotionParams, WheelCommand
 from btheta_daemon.pose import Pose, wrap_angle
 from tests.daemon.kinematic import RADIUS, KinematicRobot
 
-PARAMS = MotionParams(speed=0.3, boundary_speed=0.1, turn_speed=0.1, backoff=0.01)
+# No calibration spin at front contacts here (tests/daemon/test_calibration.py has them).
+PARAMS = MotionParams(speed=0.3, boundary_speed=0.1, turn_speed=0.1, backoff=0.01,
+                      calibration_spins=0)
 MAX_FRAMES = 5000
 
 

@@ -119,6 +119,35 @@ def test_no_stuck_while_turning_or_dirty_or_progressing() -> None:
     assert events == []
 
 
+def _short_drives(sup: SafetySupervisor, drives: int, progress: bool = False
+                  ) -> list[list[SafetyEvent]]:
+    """Drives of 10 frames (0.15 s, shorter than stuck_after) with a turn of 10 frames
+    between them; the stasis sensor sees progress only if `progress`. Events per drive."""
+    per_drive: list[list[SafetyEvent]] = []
+    frame = 0
+    for _ in range(drives):
+        events: list[SafetyEvent] = []
+        for _ in range(10):
+            frame += 1
+            values = {**QUIET, 58: int(progress)}
+            events += sup.on_frame(values, frame * DT, FORWARD).events
+        for _ in range(10):
+            frame += 1
+            sup.on_frame({**QUIET, 58: 0}, frame * DT, WheelCommand(100, -100))
+        per_drive.append(events)
+    return per_drive
+
+
+def test_short_drives_without_progress_add_up_to_stuck() -> None:
+    # Wedged where no switch closes, the boundary follower's drives each end before
+    # stuck_after; the turns between them must not forgive the missing progress.
+    per_drive = _short_drives(_supervisor(stuck_after=0.3, stuck_repeats=100), 6)
+    kinds = [[e.kind for e in events] for events in per_drive]
+    assert kinds[:2] == [[], []]  # 0.3 s of pushing only during the third drive
+    assert all(k == [EventKind.STUCK] for k in kinds[2:])  # then every drive, at once
+    assert not _short_drives(_supervisor(stuck_after=0.3), 6, progress=True)[-1]
+
+
 def test_low_battery_ends_the_run_after_the_hold_time() -> None:
     sup = _supervisor(low_battery=0.1, battery_hold=1.0)
     low = {**QUIET, 25: 200, 26: 2696}

@@ -115,3 +115,33 @@ def test_arc_is_integrated_exactly() -> None:
     assert abs(wrap_angle(pose.theta - math.pi)) < 0.01
     assert pose.x == pytest.approx(0.0, abs=0.003)
     assert pose.y == pytest.approx(2 * radius_mm / 1000.0, abs=0.003)
+
+
+def _quarter_turns(odo: Odometry, quarters: int) -> Pose:
+    counts = mm_to_counts(math.pi / 2 * CREATE2_WHEEL_BASE_MM / 2) * quarters
+    odo.update(_enc(0, 0))
+    pose = odo.pose
+    for i in range(1, 101):
+        c = round(counts * i / 100)
+        pose = odo.update(_enc(-c, c))
+    return pose
+
+
+def test_turn_scale_divides_every_turn() -> None:
+    # The wheels report 2 % more turn than the robot makes: a scale of 1.02 takes it out.
+    exact = _quarter_turns(Odometry(), 1)
+    scaled = _quarter_turns(Odometry(turn_scale=1.02), 1)
+    assert scaled.theta == pytest.approx(exact.theta / 1.02, abs=1e-9)
+
+
+def test_calibrate_reinterprets_the_heading_turned_so_far() -> None:
+    odo = Odometry(initial=Pose(0.0, 0.0, 0.3))
+    reported = _quarter_turns(odo, 3)  # 3 quarter turns as the wheels count them
+    odo.calibrate(1.05)
+    assert odo.turn_scale == 1.05
+    turned = wrap_angle(reported.theta - 0.3) + 2 * math.pi  # 4.71 rad, unwrapped
+    assert wrap_angle(odo.pose.theta - (0.3 + turned / 1.05)) == pytest.approx(0.0, abs=1e-9)
+    odo.reset(Pose(1.0, 2.0, 0.0))
+    assert odo.turn_scale == 1.05  # the robot's geometry survives a re-anchoring
+    with pytest.raises(ValueError, match="positive"):
+        odo.calibrate(0.0)
