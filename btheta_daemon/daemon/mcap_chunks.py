@@ -85,6 +85,11 @@ class ChunkedMcapWriter:
         self._end = 0
         self._chunk_count = 0
 
+    @property
+    def chunk_count(self) -> int:
+        """Chunks written so far: between chunks the stream does not grow."""
+        return self._chunk_count
+
     def start(self, profile: str, library: str) -> None:
         self._stream.write(MAGIC + _record_bytes(Header(profile, library)))
 

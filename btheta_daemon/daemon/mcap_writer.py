@@ -103,6 +103,7 @@ class _File:
         self.writer.add_metadata(METADATA_NAME, dict(metadata))
         self.schemas: dict[str, int] = {}
         self.channels: dict[tuple[str, str], int] = {}
+        self._sized_at = -1  # chunk count when size was last compared (-1: never)
         self.flush()
         fsync_directory(path.parent)  # so the new file's name survives a power cut too
 
@@ -119,6 +120,15 @@ class _File:
 
     def size(self) -> int:
         return self.stream.tell()
+
+    def reached(self, limit: int) -> bool:
+        """size() >= limit, asked of the stream only when a chunk was written since the
+        last time (messages go to the open chunk; the file grows a chunk at a time)."""
+        chunks = self.writer.chunk_count
+        if chunks == self._sized_at:
+            return False
+        self._sized_at = chunks
+        return self.size() >= limit
 
     def flush(self) -> None:
         self.writer.flush()
@@ -191,12 +201,14 @@ class McapLog:
 
     def write_json(self, topic: str, t: float, data: bytes, schema: str) -> None:
         """Write one message already encoded as JSON (valid for `schema`) at time t."""
+        self._write_at(topic, messages.time_ns(t), data, schema)
+
+    def _write_at(self, topic: str, ns: int, data: bytes, schema: str) -> None:
         file = self._live()
-        ns = messages.time_ns(t)
         try:
             file.writer.add_message(file.channel(topic, schema), ns, data)
             self.message_count += 1
-            if file.size() >= self.rotate_bytes:
+            if file.reached(self.rotate_bytes):
                 self._rotate()
         except OSError as exc:
             raise LogWriteError(f"cannot write log file {file.path}: {exc.strerror}") from exc
@@ -234,15 +246,16 @@ class McapLog:
                 add(channel(TOPIC_GROUND_TRUTH, "foxglove.PoseInFrame"), ns,
                     self._truth.encode_at(ns, t, *truth))
                 self.message_count += 1
-            if file.size() >= self.rotate_bytes:
+            if file.reached(self.rotate_bytes):
                 self._rotate()
         except OSError as exc:
             raise LogWriteError(f"cannot write log file {file.path}: {exc.strerror}") from exc
 
     def command(self, t: float, data: bytes, meaning: str) -> None:
         """Bytes sent to the robot, with what they mean, on /oi/commands."""
-        self.write_json(TOPIC_COMMANDS, t, self._commands.encode(t, data, meaning),
-                        "btheta.OiCommand")
+        ns = messages.time_ns(t)
+        self._write_at(TOPIC_COMMANDS, ns, self._commands.encode_at(ns, data, meaning),
+                       "btheta.OiCommand")
 
     def pose(self, t: float, x: float, y: float, theta: float, frame_id: str = "odom") -> None:
         """The odometry pose estimate on /pose."""

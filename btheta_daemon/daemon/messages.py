@@ -18,9 +18,10 @@ from __future__ import annotations
 import base64
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from functools import cache
 from importlib import resources
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -234,27 +235,31 @@ class SensorsEncoder:
     def __init__(self, keys: Sequence[int], names: Mapping[int, str]) -> None:
         self.keys = tuple(keys)
         order = sorted(self.keys)
-        self._order = order
         # The named map, as the builder's dict comprehension leaves it: first position of a
         # name, value of its last packet.
         named: dict[str, int] = {}
         for index, pid in enumerate(order):
-            named[names.get(pid, f"packet_{pid}")] = index
-        self._named = tuple(named.values())
+            named[names.get(pid, f"packet_{pid}")] = order[index]
         packets = ",".join(f"{_json_text(str(pid))}:%d" for pid in order)
         labels = ",".join(f"{_json_text(name)}:%d" for name in named)
         self._template = (_STAMP + ',"clock":%r,"packets":{' + packets + '},"named":{'
-                          + labels + "}}")
+                          + labels + "}}").encode("ascii")
+        # Every integer of the template, packets then names, fetched in one call.
+        self._ints = _getter([*order, *named.values()])
 
     def encode(self, t: float, values: Mapping[int, int]) -> bytes:
         return self.encode_at(time_ns(t), t, values)
 
     def encode_at(self, ns: int, t: float, values: Mapping[int, int]) -> bytes:
         """encode() with ns = time_ns(t) already worked out (and t thereby checked)."""
-        row = tuple([values[pid] for pid in self._order])
-        named = self._named
-        return (self._template % (ns // NS_PER_S, ns % NS_PER_S, float(t), *row,
-                                  *[row[i] for i in named])).encode("ascii")
+        return self._template % (ns // NS_PER_S, ns % NS_PER_S, float(t), *self._ints(values))
+
+
+def _getter(keys: Sequence[int]) -> Callable[[Mapping[int, int]], tuple[int, ...]]:
+    """A function returning the values of these keys as a tuple (itemgetter, any length)."""
+    if len(keys) > 1:
+        return itemgetter(*keys)
+    return lambda values: tuple(values[key] for key in keys)
 
 
 class PoseEncoder:
@@ -290,6 +295,10 @@ class CommandEncoder:
         self._tails: dict[tuple[bytes, str], bytes] = {}
 
     def encode(self, t: float, data: bytes, meaning: str) -> bytes:
+        return self.encode_at(time_ns(t), data, meaning)
+
+    def encode_at(self, ns: int, data: bytes, meaning: str) -> bytes:
+        """encode() with ns = time_ns(t) already worked out (and t thereby checked)."""
         key = (data, meaning)
         tail = self._tails.get(key)
         if tail is None:
@@ -299,5 +308,4 @@ class CommandEncoder:
             if len(self._tails) >= COMMAND_CACHE:
                 self._tails.clear()
             self._tails[key] = tail
-        ns = time_ns(t)
         return b'{"timestamp":{"sec":%d,"nsec":%d}' % (ns // NS_PER_S, ns % NS_PER_S) + tail

@@ -68,7 +68,7 @@ class Body:
         self._spec = spec
         self._faults = faults
         self._rng = rng
-        self._caster = IrCaster(world, clearance.lower_bound_px)
+        self._caster = IrCaster(world, clearance.lower_grid)
         self._origin = world.origin
         self._res = world.resolution
         self._c2 = spec.model == "create2"

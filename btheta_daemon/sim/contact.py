@@ -42,14 +42,17 @@ class ClearanceLike(Protocol):
 
 
 class Nearest:
-    """Clearance.nearest_point with a one-entry memo: a tick asks about the same point
-    several times (end of the move, slide normal, bumper), and a robot pushing against a
-    wall or turning in place asks about the same point tick after tick."""
+    """Clearance.nearest_point and contact_points with a one-entry memo each: a tick asks
+    about the same point several times (end of the move, slide normal, bumper), and a robot
+    pushing against a wall or turning in place asks about the same point tick after tick
+    (about 70 % of the bumper's contact queries on paper-400-01)."""
 
     def __init__(self, clearance: ClearanceLike) -> None:
         self.clearance = clearance
         self._key: tuple[float, float] | None = None
         self._value = (0.0, 0.0, 0.0)
+        self._contacts_key: tuple[float, float, float] | None = None
+        self._contacts: list[tuple[float, float]] = []
 
     def __call__(self, x: float, y: float) -> tuple[float, float, float]:
         """(distance, qx, qy): clearance of (x, y) and the nearest obstacle point."""
@@ -57,6 +60,14 @@ class Nearest:
             self._value = self.clearance.nearest_point(x, y)
             self._key = (x, y)
         return self._value
+
+    def contacts(self, x: float, y: float, reach: float) -> list[tuple[float, float]]:
+        """Clearance.contact_points(x, y, reach); the list is shared, do not change it."""
+        key = (x, y, reach)
+        if self._contacts_key != key:
+            self._contacts = self.clearance.contact_points(x, y, reach)
+            self._contacts_key = key
+        return self._contacts
 
     def direction(self, x: float, y: float) -> tuple[float, float]:
         """Unit vector from (x, y) towards the nearest obstacle point ((1, 0) if inside)."""
@@ -138,7 +149,7 @@ def bump_bits(nearest: Nearest, x: float, y: float, theta: float,
     if free > radius + BUMPER_TRAVEL:
         return False, False
     left = right = False
-    for qx, qy in nearest.clearance.contact_points(x, y, radius + BUMPER_TRAVEL):
+    for qx, qy in nearest.contacts(x, y, radius + BUMPER_TRAVEL):
         angle = math.remainder(math.atan2(qy - y, qx - x) - theta, math.tau)
         if abs(angle) > BUMPER_HALF_ARC:
             continue

@@ -235,6 +235,12 @@ class Clearance:
     def _inside(self, u: float, v: float) -> bool:
         return 0.0 <= u < self._w and 0.0 <= v < self._h
 
+    @property
+    def lower_grid(self) -> list[list[float]]:
+        """lower_bound_px of every pixel, padded by PAD: row iy + PAD, column ix + PAD
+        (shared, do not change it)."""
+        return self._lower
+
     def lower_bound_px(self, u: float, v: float) -> float:
         """A lower bound of the clearance at pixel coordinates (u, v), in pixels."""
         if not self._inside(u, v):

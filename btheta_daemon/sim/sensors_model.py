@@ -8,7 +8,7 @@ wall approaches, bits set within a few centimetres, cliff bits from the map's cl
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,10 +69,11 @@ class IrCaster:
     """
 
     def __init__(self, world: WorldMap,
-                 lower_bound_px: Callable[[float, float], float] | None = None) -> None:
-        # lower_bound_px(u, v): a lower bound (pixels) of the clearance at pixel coordinates
-        # (sim/geometry.py); it lets a sensor far from every wall skip its ray.
-        self._lower_bound = lower_bound_px
+                 lower_grid: Sequence[Sequence[float]] | None = None) -> None:
+        # lower_grid[iy + 1][ix + 1]: a lower bound (pixels) of the clearance anywhere in
+        # pixel (ix, iy), padded by one pixel (sim/geometry.py Clearance.lower_grid); it
+        # lets a sensor far from every wall skip its ray.
+        self._lower = lower_grid
         # One occupied pixel of padding all round (outside the image is occupied): a ray that
         # starts inside the image stops on it at the latest, so the walk needs no bounds test.
         padded = np.pad(world.occupied, 1, constant_values=True)
@@ -100,7 +101,8 @@ class IrCaster:
         if not (0 <= ix < self._w and 0 <= iy < self._h) or occ[iy + 1][ix + 1]:
             return 0.0
         limit = max_range / res
-        if self._lower_bound is not None and self._lower_bound(u, v) >= limit:
+        # Strictly beyond: a square exactly at the limit is still a hit (the walk's t <= limit).
+        if self._lower is not None and self._lower[iy + 1][ix + 1] > limit:
             return math.inf
         # Every pixel the walk can enter at t <= limit holds a point of the ray up to the
         # limit (a hair beyond, for the walk's rounding): none occupied, no hit.

@@ -34,7 +34,7 @@ class _Walker(IrCaster):
 def test_rays_match_the_plain_cell_walk(seed: int, x: float, y: float, angle: float,
                                         reach: float) -> None:
     world = _world(seed)
-    fast = IrCaster(world, Clearance(world).lower_bound_px)
+    fast = IrCaster(world, Clearance(world).lower_grid)
     plain = _Walker(world)
     # Axis-aligned and diagonal headings are the walk's tie cases.
     for heading in (angle, 0.0, math.pi / 2, math.pi, -math.pi / 2, math.pi / 4):
