@@ -24,6 +24,7 @@ from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
+from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
 
 if TYPE_CHECKING:
     from btheta_daemon.coverage.planner import BThetaPlanner
@@ -33,6 +34,9 @@ GAP_ANCHOR_CELLS = 3
 # Gaps of at least this many swept-raster cells (a hundred make one cell of M) are covered
 # as a region of their own rather than by one drive.
 LARGE_GAP_CELLS = 100
+# A way in along a followed boundary ends where the path comes within this many cells of
+# the patch (the robot drives onto it from there).
+ROUTE_ARRIVE_CELLS = 0.5
 # A patch is left out when this share of it has been swept since it was found.
 SWEPT_ALREADY = 0.5
 # Ways in tried for a large gap that the first could not enter.
@@ -147,7 +151,8 @@ class GapSweep:
                                                     "boustrophedon")
             return
         spent = 0.0
-        for length, route in self._loop_routes(here, gap)[:LARGE_GAP_TRIES if large else 1]:
+        routes = self._loop_routes(here, gap)
+        for length, route in routes[:LARGE_GAP_TRIES if large else 1]:
             spent += 2.0 * length
             if spent > self._budget([gap]):
                 break
@@ -201,8 +206,8 @@ class GapSweep:
 
     def _loop_routes(self, here: Cell, gap: Gap) -> list[tuple[float, list[tuple[float, float]]]]:
         """Ways from cell here into the gap along followed boundaries, shortest first (one
-        per boundary): from the vertex nearest the cell to the vertex nearest the gap, the
-        shorter way round, with its length."""
+        per boundary): from the vertex nearest the cell to the first vertex (either way
+        round) about as near the gap as the path comes, the shorter way, with its length."""
         robot = self.planner.robot
         start = robot.m.centre(here)
         if len(gap.points) == 0:
@@ -210,30 +215,34 @@ class GapSweep:
         routes: list[tuple[float, list[tuple[float, float]]]] = []
         walks = [(points, True) for points, _ in robot.loops]
         walks += [(points, False) for points in robot.boundary_paths]
+        gap_tree = cKDTree(gap.points)
         for points, cyclic in walks:
             pts = self._array(points)
             to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
             u = int(np.argmin(to_cell))
             if to_cell[u] > robot.m.cell_size:
                 continue
-            to_path, nearest = self._tree(points).query(gap.points, k=1)
-            k = int(np.argmin(to_path))
-            if to_path[k] > robot.m.cell_size:
+            to_gap = gap_tree.query(pts, k=1)[0]
+            if float(np.min(to_gap)) > robot.m.cell_size:
                 continue
-            v = int(nearest[k])
-            forward = points[u:v + 1] if u <= v else points[u:] + points[:v + 1]
-            backward = (points[v:u + 1] if v <= u else points[v:] + points[:u + 1])[::-1]
-            if not cyclic:
-                # An open path is only driven along itself.
-                forward = forward if u <= v else backward
-                backward = forward
+            # The way in ends at the first vertex, either way round, that is about as close
+            # to the patch as the path gets (or within ROUTE_ARRIVE_CELLS of it).
+            near = to_gap <= max(float(np.min(to_gap)), ROUTE_ARRIVE_CELLS * robot.m.cell_size)
+            forward = _until(points, near, u, 1, cyclic)
+            backward = _until(points, near, u, -1, cyclic)
             best: tuple[float, list[tuple[float, float]]] | None = None
             for way in (forward, backward):
+                if not way:
+                    continue
                 length = float(sum(math.dist(a, b) for a, b in pairwise([start, *way])))
                 if best is None or length < best[0]:
                     best = (length, list(way))
             if best is not None:
                 routes.append(best)
+        if routes:
+            # Onto each route over floor already swept, as late as pays off.
+            found = reach(robot.swept, strict_mask(robot.swept, robot.params.radius), start)
+            routes = [shortcut(found, start, route) for _, route in routes]
         routes.sort(key=lambda item: item[0])
         return routes
 
@@ -318,6 +327,24 @@ class GapSweep:
             return reach[int(cell_idx[u])], Gap(point, gap.cells, gap.points)
         return None
 
+
+
+def _until(points: list[tuple[float, float]], near: np.ndarray, start: int, way: int,
+           cyclic: bool) -> list[tuple[float, float]]:
+    """The path's vertices from start, going way (+1 or -1), up to the first near one (all
+    of them to the path's end when none is; an open path does not wrap round)."""
+    out = []
+    n = len(points)
+    k = start
+    for _ in range(n):
+        out.append(points[k])
+        if near[k]:
+            return out
+        k += way
+        if not cyclic and not 0 <= k < n:
+            return []
+        k %= n
+    return out
 
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:

@@ -1,0 +1,174 @@
+"""Shortcuts over floor the robot has already swept (beyond the paper), for the gap
+sweep's ways in along followed boundaries.
+
+Every place the disc has swept is free of obstacles, so a centre whose disc (with a raster
+cell to spare) lies inside swept floor is a safe place to drive. A way in along a boundary
+loop follows it from the vertex nearest the anchor cell round every obstacle on the way
+(50 d on paper-300-08 to a patch 10 d off); joining it as late as pays off by a shortest
+8-connected raster path over the safe places, pulled tight, keeps only the stretch of
+boundary that leads through the passage M's grid could not enter. Only the boundary's own
+vertices are trusted in the passage (a raster path there would have no margin left).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from itertools import pairwise
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from btheta_daemon.coverage.swept import BoolGrid, SweptMap
+
+Point = tuple[float, float]
+
+# Raster steps of the 8-connected search: (row, column, length in cells).
+STEPS: tuple[tuple[int, int, float], ...] = (
+    (0, 1, 1.0), (1, 0, 1.0), (0, -1, 1.0), (-1, 0, 1.0),
+    (1, 1, math.sqrt(2.0)), (1, -1, math.sqrt(2.0)), (-1, 1, math.sqrt(2.0)),
+    (-1, -1, math.sqrt(2.0)),
+)
+# A way over the mask joins a route vertex from a mask cell at most this many raster cells
+# off it in row and column (the vertex itself may lie closer to a wall than the mask allows).
+JOIN_CELLS = 2
+# Line-of-sight samples per raster cell along a shortcut.
+SAMPLES_PER_CELL = 2.0
+
+
+def strict_mask(swept: SweptMap, radius: float) -> BoolGrid:
+    """Raster cells where the centre's disc, with a raster cell to spare, lies in swept
+    floor (so holds no obstacle)."""
+    clear = ndimage.distance_transform_edt(swept.grid) * swept.cell
+    mask: BoolGrid = clear >= radius + swept.cell
+    return mask
+
+
+@dataclass(frozen=True)
+class Reach:
+    """Where the centre can get over the mask from start: Dijkstra's distances (raster
+    cells) and predecessors, indexed by index[row, column] (-1 off the mask)."""
+
+    swept: SweptMap
+    mask: BoolGrid
+    start: Point
+    index: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    dist: np.ndarray
+    pred: np.ndarray
+
+
+def reach(swept: SweptMap, mask: BoolGrid, start: Point) -> Reach | None:
+    """Search the mask from start (None when start lies off the raster)."""
+    sr, sc = swept.index(*start)
+    rows, cols = mask.shape
+    if not (0 <= sr < rows and 0 <= sc < cols):
+        return None
+    mask = mask.copy()
+    mask[sr, sc] = True
+    index, r, c, dist, pred = _search(mask, (sr, sc))
+    return Reach(swept, mask, start, index, r, c, dist, pred)
+
+
+def shortcut(found: Reach | None, start: Point, route: list[Point]
+             ) -> tuple[float, list[Point]]:
+    """The route (points after start, each a centre the robot has driven through) joined
+    as late as pays off by a way over the mask from start: the join vertex minimises the
+    way there plus the route's rest. Returns the new route and its length (metres)."""
+    rest = np.cumsum([0.0, *(math.dist(a, b) for a, b in pairwise(route))])
+    rest = rest[-1] - rest
+    plain = math.dist(start, route[0]) + float(rest[0])
+    if found is None:
+        return plain, route
+    swept, mask = found.swept, found.mask
+    index, r, c, dist, pred = found.index, found.rows, found.cols, found.dist, found.pred
+    rows, cols = mask.shape
+    sr, sc = swept.index(*start)
+    pts = np.asarray(route, dtype=float)
+    vr = np.floor((pts[:, 1] - swept.y0) / swept.cell).astype(np.int64)
+    vc = np.floor((pts[:, 0] - swept.x0) / swept.cell).astype(np.int64)
+    best: tuple[float, int, int] | None = None
+    for dr in range(-JOIN_CELLS, JOIN_CELLS + 1):
+        for dc in range(-JOIN_CELLS, JOIN_CELLS + 1):
+            rr, cc = vr + dr, vc + dc
+            ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+            node = np.full(len(pts), -1, dtype=np.int64)
+            node[ok] = index[rr[ok], cc[ok]]
+            ok = node >= 0
+            if not ok.any():
+                continue
+            there = np.full(len(pts), np.inf)
+            there[ok] = dist[node[ok]]
+            hop = np.hypot(swept.x0 + (cc + 0.5) * swept.cell - pts[:, 0],
+                           swept.y0 + (rr + 0.5) * swept.cell - pts[:, 1])
+            total = there * swept.cell + hop + rest
+            k = int(np.argmin(total))
+            if math.isfinite(total[k]) and (best is None or total[k] < best[0]):
+                best = (float(total[k]), k, int(node[k]))
+    if best is None or best[0] >= plain:
+        return plain, route
+    length, join, at = best
+    origin = int(index[sr, sc])
+    cells = []
+    while at != origin and at >= 0:
+        cells.append((int(r[at]), int(c[at])))
+        at = int(pred[at])
+    points = [start, *(swept.centre(a, b) for a, b in cells[::-1])]
+    way = _pull_tight(swept, mask, points)[1:]
+    return length, [*way, *route[join:]]
+
+
+def _search(mask: BoolGrid, start: tuple[int, int]
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Dijkstra over the mask's cells from start: the index of each cell, the rows and
+    columns of the indexed cells, distances, predecessors."""
+    rows, cols = mask.shape
+    index = np.full(mask.shape, -1, dtype=np.int64)
+    flat = np.flatnonzero(mask)
+    index.ravel()[flat] = np.arange(flat.size)
+    r = flat // cols
+    c = flat % cols
+    src: list[np.ndarray] = []
+    dst: list[np.ndarray] = []
+    weight: list[np.ndarray] = []
+    for dr, dc, w in STEPS:
+        rr, cc = r + dr, c + dc
+        ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+        to = np.full(flat.size, -1, dtype=np.int64)
+        to[ok] = index[rr[ok], cc[ok]]
+        keep = to >= 0
+        src.append(np.arange(flat.size)[keep])
+        dst.append(to[keep])
+        weight.append(np.full(int(keep.sum()), w))
+    graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))),
+                       shape=(flat.size, flat.size))
+    dist, pred = dijkstra(graph, indices=int(index[start]), return_predecessors=True)
+    return index, r, c, dist, pred
+
+
+def _pull_tight(swept: SweptMap, mask: BoolGrid, points: list[Point]) -> list[Point]:
+    """Drop the points a straight line over mask can skip (greedy, from the start)."""
+    out = [points[0]]
+    i = 0
+    while i < len(points) - 1:
+        j = i + 1
+        while j + 1 < len(points) and _sight(swept, mask, points[i], points[j + 1]):
+            j += 1
+        out.append(points[j])
+        i = j
+    return out
+
+
+def _sight(swept: SweptMap, mask: BoolGrid, a: Point, b: Point) -> bool:
+    """Whether every sample of the segment a-b lies on the mask."""
+    n = max(1, math.ceil(math.dist(a, b) / swept.cell * SAMPLES_PER_CELL))
+    t = np.linspace(0.0, 1.0, n + 1)
+    r = np.floor((a[1] + t * (b[1] - a[1]) - swept.y0) / swept.cell).astype(int)
+    c = np.floor((a[0] + t * (b[0] - a[0]) - swept.x0) / swept.cell).astype(int)
+    rows, cols = mask.shape
+    if r.min() < 0 or c.min() < 0 or r.max() >= rows or c.max() >= cols:
+        return False
+    return bool(mask[r, c].all())
