@@ -70,6 +70,9 @@ class ChunkedMcapWriter:
         self._stream = stream
         self._chunk_size = chunk_size
         self._compression = "zstd" if compress else ""
+        # zstandard.compress(data) is ZstdCompressor(level=3).compress(data) (its docs), the
+        # call mcap's Writer makes; one compressor for every chunk spares its set-up.
+        self._zstd = zstandard.ZstdCompressor(level=3)
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk = bytearray()  # uncompressed records of the open chunk
@@ -156,7 +159,7 @@ class ChunkedMcapWriter:
             counts[channel_id] = counts.get(channel_id, 0) + len(entries) // 2
         self._chunk_count += 1
         raw = bytes(self._chunk)
-        data = zstandard.compress(raw) if self._compression else raw
+        data = self._zstd.compress(raw) if self._compression else raw
         stream = self._stream
         chunk_offset = stream.tell()
         record = _record_bytes(Chunk(compression=self._compression, data=data,

@@ -46,6 +46,9 @@ SMALL_SET = 48
 TICK_LENGTH = 1.0
 # Entries per cache before it is emptied (a few lists of floats each).
 CACHE_LIMIT = 200_000
+# Relative distance from a limit within which two hypot implementations (each within an
+# ulp of the true value, ~1e-16) might disagree on which side of it a length falls.
+HYPOT_TIE = 1e-12
 # Max offset from a pixel centre to any point of that pixel: sqrt(2)/2 px.
 HALF_DIAG = math.sqrt(0.5)
 # capped_distances asks a k-d tree for this many nearest square centres per point; a point
@@ -67,6 +70,21 @@ def _square_distance(u: float, v: float, a: FloatArray, b: FloatArray) -> FloatA
     dx = np.maximum(np.maximum(a - u, u - a - 1.0), 0.0)
     dy = np.maximum(np.maximum(b - v, v - b - 1.0), 0.0)
     return np.hypot(dx, dy)
+
+
+def _clip(p: float, lo: float, hi: float) -> float:
+    """np.clip(p, lo, hi) for one float, the same comparisons in the same order."""
+    low = p if p > lo else lo
+    return low if low < hi else hi
+
+
+def _hypot_within(dx: float, dy: float, limit: float) -> bool:
+    """np.hypot(dx, dy) <= limit. math.hypot and numpy's differ in the last bit now and
+    then, which can only matter right at the limit: there numpy decides."""
+    d = math.hypot(dx, dy)
+    if abs(d - limit) > HYPOT_TIE * limit:
+        return d < limit
+    return bool(np.hypot(dx, dy) <= limit)
 
 
 def _slab(p: float, d: float, lo: float, hi: float) -> tuple[float, float]:
@@ -226,6 +244,7 @@ class Clearance:
         # to the same few pixels many times.
         self._near_cache: dict[int, tuple[list[float], list[float]]] = {}
         self._tick_cache: dict[tuple[int, float], tuple[list[float], list[float]]] = {}
+        self._reach_cache: dict[tuple[int, int, float], tuple[list[float], list[float]]] = {}
         self._lower: list[list[float]] = square_dist.tolist()
 
     # --- coordinates -------------------------------------------------------------------
@@ -304,11 +323,28 @@ class Clearance:
         of them, not only the nearest."""
         u, v = self._to_px(x, y)
         limit = reach / self._res
-        a, b = self._candidates(u, v, u, v, limit + 1.0)
-        qa, qb = np.clip(u, a, a + 1.0), np.clip(v, b, b + 1.0)
-        near = np.hypot(qa - u, qb - v) <= limit
-        return [(self._ox + float(qu) * self._res, self._oy + float(qv) * self._res)
-                for qu, qv in zip(qa[near], qb[near], strict=True)]
+        ox, oy, res = self._ox, self._oy, self._res
+        points = []
+        for a, b in zip(*self._reach_candidates(math.floor(u), math.floor(v), limit),
+                        strict=True):
+            qu, qv = _clip(u, a, a + 1.0), _clip(v, b, b + 1.0)
+            if _hypot_within(qu - u, qv - v, limit):
+                points.append((ox + qu * res, oy + qv * res))
+        return points
+
+    def _reach_candidates(self, ju: int, iv: int, limit: float
+                          ) -> tuple[list[float], list[float]]:
+        """Boundary squares within limit (pixels) of pixel (ju, iv), cached: a robot
+        touching a wall asks about the same few pixels tick after tick."""
+        key = (ju, iv, limit)
+        cached = self._reach_cache.get(key)
+        if cached is None:
+            # A hair wider than any point of the pixel needs: the caller's test is exact.
+            cached = self._near_pixel(ju, iv, limit + 1e-9)
+            if len(self._reach_cache) >= CACHE_LIMIT:
+                self._reach_cache.clear()
+            self._reach_cache[key] = cached
+        return cached
 
     def distance(self, x: float, y: float) -> float:
         """Distance in metres from (x, y) to the nearest occupied square (0 inside one)."""

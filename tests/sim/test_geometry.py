@@ -200,3 +200,40 @@ def test_a_disc_moved_in_small_steps_never_overlaps(seed: int) -> None:
             heading += float(rng.uniform(-1.0, 1.0))
         else:
             heading += float(rng.normal(0.0, 0.05))
+
+
+def numpy_contact_points(world: WorldMap, x: float, y: float, reach: float
+                         ) -> list[tuple[float, float]]:
+    """contact_points as numpy would work it out: the nearest point of every square an
+    outside disc can touch first (occupied, a free 4-neighbour; the image padded with one
+    occupied ring), in row-major order, kept when np.hypot says it is within reach."""
+    occ = np.pad(world.occupied, 1, constant_values=True)
+    free = ~occ
+    beside = np.zeros_like(occ)
+    beside[1:, :] |= free[:-1, :]
+    beside[:-1, :] |= free[1:, :]
+    beside[:, 1:] |= free[:, :-1]
+    beside[:, :-1] |= free[:, 1:]
+    iy, ix = np.nonzero(occ & beside)
+    a, b = (ix - 1).astype(np.float64), (iy - 1).astype(np.float64)
+    u, v = (x - world.origin[0]) / world.resolution, (y - world.origin[1]) / world.resolution
+    limit = reach / world.resolution
+    qa, qb = np.clip(u, a, a + 1.0), np.clip(v, b, b + 1.0)
+    near = np.hypot(qa - u, qb - v) <= limit
+    return [(world.origin[0] + float(qu) * world.resolution,
+             world.origin[1] + float(qv) * world.resolution)
+            for qu, qv in zip(qa[near], qb[near], strict=True)]
+
+
+@settings(max_examples=150, deadline=None)
+@given(scene(), st.sampled_from([0.05, 0.17, 0.1705, 0.3]), st.booleans())
+def test_contact_points_match_numpy(case: tuple[WorldMap, float, float], reach: float,
+                                    on_grid: bool) -> None:
+    world, x, y = case
+    if on_grid:
+        # Exactly reach from a square's side, along a pixel row: the tie at the limit.
+        x = ORIGIN[0] + round((x - ORIGIN[0]) / RES) * RES + reach
+    clearance = Clearance(world)
+    for _ in range(2):  # the second answer comes from the pixel's cache
+        assert clearance.contact_points(x, y, reach) == numpy_contact_points(world, x, y,
+                                                                             reach)
