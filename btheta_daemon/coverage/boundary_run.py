@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from btheta_daemon.coverage.boundary import BoundaryFollower
 from btheta_daemon.coverage.robot import Behaviour, Robot
+from btheta_daemon.coverage.swept_route import way_back
 from btheta_daemon.pose import wrap_angle
 
 # A follow stops after this much travel (diameters) in a row along an earlier follow's path.
@@ -102,6 +103,8 @@ def follow_boundary(robot: Robot, follower: BoundaryFollower, memory: BoundaryMe
                 back = follower.path[::-1]
                 if math.dist(back[0], (x, y)) <= 1e-9:
                     back = back[1:]
+                # Over floor swept since, where it shortens the way back.
+                back = way_back(robot.swept, robot.params.radius, (x, y), back)
                 yield from robot.follow(back, "boundary")
                 return None
     except StopIteration as stop:

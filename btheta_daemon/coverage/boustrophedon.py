@@ -19,6 +19,7 @@ from btheta_daemon.coverage.boundary import BoundaryFollower, choose_mode
 from btheta_daemon.coverage.boundary_run import BoundaryMemory, follow_boundary
 from btheta_daemon.coverage.model_m import Cell, ModelM, step
 from btheta_daemon.coverage.robot import Behaviour, Robot
+from btheta_daemon.coverage.swept_route import way_back
 
 VERTICAL_OPPOSITE = {"N": "S", "S": "N"}
 # Lateral directions per vertical direction and side (section 3.2.2).
@@ -119,7 +120,8 @@ class Mover:
         else:
             # Lost or stuck: the way back is the way it came, which the disc swept free.
             robot.stats.boundary_aborts += 1
-            yield from robot.follow(follower.path[::-1], "boundary")
+            back = way_back(robot.swept, robot.params.radius, robot.xy, follower.path[::-1])
+            yield from robot.follow(back, "boundary")
         if self.on_boundary_done is not None:
             self.on_boundary_done()
 

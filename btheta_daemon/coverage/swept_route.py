@@ -121,6 +121,39 @@ def shortcut(found: Reach | None, start: Point, route: list[Point]
     return length, [*way, *route[join:]]
 
 
+def way_back(swept: SweptMap, radius: float, here: Point, route: list[Point]) -> list[Point]:
+    """The way from here along route (points the centre drove through, ending where the
+    robot must get back to), leaving it at its first vertex beside floor swept with room
+    to spare and joining it again over that floor as late as pays off (here itself is
+    often in contact with a wall, where no raster cell has room to spare)."""
+    if len(route) < 2:
+        return route
+    mask = strict_mask(swept, radius)
+    rows, cols = mask.shape
+    width = 2 * JOIN_CELLS + 1
+    beside = ndimage.binary_dilation(mask, structure=np.ones((width, width), dtype=bool))
+    for i, (x, y) in enumerate(route[:-1]):
+        vr, vc = swept.index(x, y)
+        if not (0 <= vr < rows and 0 <= vc < cols) or not beside[vr, vc]:
+            continue
+        window = mask[max(vr - JOIN_CELLS, 0):vr + JOIN_CELLS + 1,
+                      max(vc - JOIN_CELLS, 0):vc + JOIN_CELLS + 1]
+        wr, wc = np.nonzero(window)
+        cells = [(int(a) + max(vr - JOIN_CELLS, 0), int(b) + max(vc - JOIN_CELLS, 0))
+                 for a, b in zip(wr, wc, strict=True)]
+        leave = swept.centre(*min(cells, key=lambda rc: math.dist(swept.centre(*rc), (x, y))))
+        rest = route[i + 1:]
+        length, tail = shortcut(reach(swept, mask, leave), leave, rest)
+        if length >= _length(route[i], rest) - 1e-9:
+            return route
+        return [*route[:i + 1], leave, *tail]
+    return route
+
+
+def _length(start: Point, route: list[Point]) -> float:
+    return sum(math.dist(a, b) for a, b in pairwise([start, *route]))
+
+
 def _search(mask: BoolGrid, start: tuple[int, int]
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Dijkstra over the mask's cells from start: the index of each cell, the rows and

@@ -6,7 +6,7 @@ import math
 from itertools import pairwise
 
 from btheta_daemon.coverage.swept import SweptMap
-from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
+from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_back
 
 D = 0.34
 R = D / 2
@@ -55,3 +55,19 @@ def test_without_swept_floor_the_route_is_kept() -> None:
     length, way = shortcut(reach(swept, mask, start), start, route)
     assert way == route
     assert math.isclose(length, _length(start, route))
+
+
+def test_the_way_back_from_a_wall_contact_leaves_the_route_over_swept_floor() -> None:
+    """The robot touches a wall at y = 0 (no raster cell beside it has room to spare): it
+    follows its route until swept floor is beside it, then cuts across to the end."""
+    swept = SweptMap(D)
+    y = R
+    while y <= 2.0:
+        swept.sweep(0.0, y, 2.0, y)
+        y += D / 2
+    here = (2.0, R)
+    route = [(2.0, 1.0), (2.0, 2.0), (0.0, 2.0), (0.0, 1.0), (0.2, R)]
+    way = way_back(swept, R, here, route)
+    assert way[0] == route[0]
+    assert way[-1] == route[-1]
+    assert _length(here, way) < _length(here, route) - 2.0
