@@ -64,12 +64,16 @@ def direction_order(model: ModelM, cell: Cell, vertical: str, side: str) -> list
 
 
 def _cut_corner(model: ModelM, cell: Cell, name: str) -> bool:
-    """A diagonal move past a cell known to hold an obstacle is not tried: the disc would
-    sweep that cell's corner. Besides saving a bump, this keeps the cell diagonally across
-    unprobed, so the lane that reaches it later still drives to contact at its end."""
+    """A diagonal move past a cell the robot touched an obstacle in is not tried: the disc
+    would sweep that cell's corner. Besides saving a bump, this keeps the cell diagonally
+    across unprobed, so the lane that reaches it later still drives to contact at its end.
+    Past a cell a closed loop inferred to be an obstacle the diagonal is tried (section
+    3.2.2's NE first): leaving it out there made an ending point of nearly every lane end
+    beside a staircase edge (bench, paper-style maps: median efficiency 0.589 -> 0.603;
+    leaving out no diagonal at all cost the furnished room 0.14 % of coverage)."""
     if len(name) != 2:
         return False
-    return (model.has_obstacle(step(cell, name[0])) or model.has_obstacle(step(cell, name[1])))
+    return step(cell, name[0]) in model.touched or step(cell, name[1]) in model.touched
 
 
 def next_heading_state(name: str, vertical: str, side: str) -> tuple[str, str]:

@@ -46,10 +46,17 @@ def test_north_blocked_by_memory_takes_east_side_ne_e_se() -> None:
     assert order[:3] == ["NE", "E", "SE"]
 
 
-def test_diagonal_past_a_known_obstacle_is_not_tried() -> None:
+def test_diagonal_past_a_touched_obstacle_is_not_tried() -> None:
+    m = _lane_model()
+    m.mark_blocked(step(CELL, "N"), touched=True)
+    assert direction_order(m, CELL, "N", "E")[:2] == ["E", "SE"]
+
+
+def test_diagonal_past_an_inferred_obstacle_is_tried_first() -> None:
+    """A cell a closed loop claimed (blocked without contact) does not rule out NE."""
     m = _lane_model()
     m.mark_blocked(step(CELL, "N"))
-    assert direction_order(m, CELL, "N", "E")[:2] == ["E", "SE"]
+    assert direction_order(m, CELL, "N", "E")[:2] == ["NE", "E"]
 
 
 def test_moving_south_blocked_takes_se_e_ne() -> None:
