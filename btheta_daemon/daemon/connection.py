@@ -180,9 +180,10 @@ class RobotConnection:
 
     async def _read_frames(self) -> None:
         assert self._on_frame is not None
+        gate = self._gate
         while True:
-            if self._gate is not None:
-                await self._gate.wait()
+            if gate is not None and not gate.is_set():  # wait() on a set gate: no pause
+                await gate.wait()
             data = await self.transport.read()
             for frame in self.parser.feed(data):
                 await self._on_frame(frame)

@@ -352,21 +352,22 @@ class Daemon:
             self._tick_times.append(time.perf_counter() - start)
             # CPU time too: on a shared machine the wall figure is mostly being preempted.
             self._tick_cpu_times.append(time.thread_time() - cpu)
-        if self.lockstep:
-            await self._lockstep_yield(bool(tick.events))
+        if self.lockstep and self._lockstep_yield_due(bool(tick.events)):
+            await asyncio.sleep(0)
 
-    async def _lockstep_yield(self, urgent: bool) -> None:
-        """Let the other tasks run: at once when the planner is not parked on its pending
-        observation (it has one, or is between actions), on a safety event or a stop;
-        otherwise every LOCKSTEP_YIELD_EVERY frames (control, signals, the link watch).
-        A loop pass per frame costs more than the frame's own work at --speed max."""
+    def _lockstep_yield_due(self, urgent: bool) -> bool:
+        """Whether to let the other tasks run now: at once when the planner is not parked
+        on its pending observation (it has one, or is between actions), on a safety event
+        or a stop; otherwise every LOCKSTEP_YIELD_EVERY frames (control, signals, the link
+        watch). A loop pass per frame costs more than the frame's own work at --speed max."""
         self._since_yield += 1
         pending = self._pending
         parked = pending is not None and not pending.done()
         stopping = self._stop is not None and self._stop.done()
         if urgent or not parked or stopping or self._since_yield >= LOCKSTEP_YIELD_EVERY:
             self._since_yield = 0
-            await asyncio.sleep(0)
+            return True
+        return False
 
     def _on_events(self, now: float, events: tuple[SafetyEvent, ...]) -> None:
         self._events.extend(events)
