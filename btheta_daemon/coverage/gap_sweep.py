@@ -239,9 +239,12 @@ class GapSweep:
                     best = (length, list(way))
             if best is not None:
                 routes.append(best)
-        if routes:
-            # Onto each route over floor already swept, as late as pays off.
-            found = reach(robot.swept, strict_mask(robot.swept, robot.params.radius), start)
+        longest = max((length for length, _ in routes), default=0.0)
+        if longest > 0.0:
+            # Onto each route over floor already swept, as late as pays off (a way over
+            # the mask longer than the longest route cannot pay off: search no further).
+            mask = strict_mask(robot.swept, robot.params.radius, start, longest)
+            found = reach(robot.swept, mask, start)
             routes = [shortcut(found, start, route) for _, route in routes]
         routes.sort(key=lambda item: item[0])
         return routes

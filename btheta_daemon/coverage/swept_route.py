@@ -38,11 +38,26 @@ JOIN_CELLS = 2
 SAMPLES_PER_CELL = 2.0
 
 
-def strict_mask(swept: SweptMap, radius: float) -> BoolGrid:
+def strict_mask(swept: SweptMap, radius: float, around: Point | None = None,
+                within: float = math.inf) -> BoolGrid:
     """Raster cells where the centre's disc, with a raster cell to spare, lies in swept
-    floor (so holds no obstacle)."""
-    clear = ndimage.distance_transform_edt(swept.grid) * swept.cell
-    mask: BoolGrid = clear >= radius + swept.cell
+    floor (so holds no obstacle); only those within `within` metres (in row and column)
+    of `around` when given (the rest of the raster is left out, which saves the work)."""
+    grid = swept.grid
+    rows, cols = grid.shape
+    r0, c0, r1, c1 = 0, 0, rows, cols
+    if around is not None and math.isfinite(within):
+        span = math.ceil(within / swept.cell)
+        ar, ac = swept.index(*around)
+        r0, c0 = max(ar - span, 0), max(ac - span, 0)
+        r1, c1 = min(ar + span + 1, rows), min(ac + span + 1, cols)
+    mask: BoolGrid = np.zeros_like(grid)
+    if r0 >= r1 or c0 >= c1:
+        return mask
+    # Beyond the box counts as unswept: the clearance near its edge is never overstated.
+    crop = np.pad(grid[r0:r1, c0:c1], 1)
+    clear = ndimage.distance_transform_edt(crop)[1:-1, 1:-1] * swept.cell
+    mask[r0:r1, c0:c1] = clear >= radius + swept.cell
     return mask
 
 
@@ -128,7 +143,7 @@ def way_back(swept: SweptMap, radius: float, here: Point, route: list[Point]) ->
     often in contact with a wall, where no raster cell has room to spare)."""
     if len(route) < 2:
         return route
-    mask = strict_mask(swept, radius)
+    mask = strict_mask(swept, radius, here, _length(here, route))
     rows, cols = mask.shape
     width = 2 * JOIN_CELLS + 1
     beside = ndimage.binary_dilation(mask, structure=np.ones((width, width), dtype=bool))
@@ -183,13 +198,21 @@ def _search(mask: BoolGrid, start: tuple[int, int]
 
 
 def _pull_tight(swept: SweptMap, mask: BoolGrid, points: list[Point]) -> list[Point]:
-    """Drop the points a straight line over mask can skip (greedy, from the start)."""
+    """Drop the points a straight line over mask can skip: from each kept point, the
+    furthest one a doubling then halving search finds in sight (every kept segment is
+    checked, so the way stays on the mask)."""
     out = [points[0]]
     i = 0
-    while i < len(points) - 1:
+    n = len(points)
+    while i < n - 1:
         j = i + 1
-        while j + 1 < len(points) and _sight(swept, mask, points[i], points[j + 1]):
-            j += 1
+        step = 1
+        while step:
+            if j + step < n and _sight(swept, mask, points[i], points[j + step]):
+                j += step
+                step *= 2
+            else:
+                step //= 2
         out.append(points[j])
         i = j
     return out
