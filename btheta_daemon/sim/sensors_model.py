@@ -90,6 +90,9 @@ class IrCaster:
         self._res = world.resolution
         self._last_pose: tuple[float, float, float] | None = None
         self._last: tuple[IrReading, ...] = ()
+        self._heading = math.nan  # never equal: the first call works the directions out
+        self._angles: tuple[float, ...] = ()
+        self._unit: list[tuple[float, float]] = []
 
     def ray(self, x: float, y: float, dx: float, dy: float, max_range: float) -> float:
         """Distance (m) from (x, y) along the unit vector (dx, dy) to the first occupied
@@ -164,15 +167,24 @@ class IrCaster:
         pose = (x, y, theta)
         if pose != self._last_pose or len(self._last) != len(angles):
             readings = []
-            cos, sin, ray = math.cos, math.sin, self.ray
-            for angle in angles:  # read() for each, inlined: this runs every tick near walls
-                dx, dy = cos(theta + angle), sin(theta + angle)
+            ray = self.ray
+            for dx, dy in self._directions(theta, angles):  # read() for each, inlined
                 reach = ray(x + rim * dx, y + rim * dy, dx, dy, IR_RANGE)
                 readings.append(NOTHING_SEEN if reach >= IR_RANGE else
                                 IrReading(ir_signal(reach), reach < IR_BIT_DISTANCE))
             self._last = tuple(readings)
             self._last_pose = pose
         return self._last
+
+    def _directions(self, theta: float, angles: tuple[float, ...]
+                    ) -> list[tuple[float, float]]:
+        """The unit vector of theta + each angle, kept while the heading stays exactly the
+        same (a robot driving straight, tick after tick)."""
+        if theta != self._heading or angles != self._angles:
+            self._unit = [(math.cos(theta + angle), math.sin(theta + angle))
+                          for angle in angles]
+            self._heading, self._angles = theta, angles
+        return self._unit
 
 
 def _axis(p: float, cell: int, d: float) -> tuple[int, float, float]:

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from btheta_daemon.sim.geometry import Clearance
-from btheta_daemon.sim.sensors_model import IR_RANGE, IrCaster
+from btheta_daemon.sim.sensors_model import IR_RANGE, LIGHT_BUMP_ANGLES, IrCaster
 from btheta_daemon.sim.world import WorldMap
 
 
@@ -49,3 +49,18 @@ def test_a_wall_ahead_is_seen_and_an_empty_room_is_not() -> None:
     assert math.isclose(caster.ray(0.5, 0.5, 1.0, 0.0, IR_RANGE), 0.25, abs_tol=1e-12)
     assert caster.ray(0.5, 0.5, -1.0, 0.0, IR_RANGE) == math.inf
     assert caster.ray(0.5, 0.5, 0.0, 1.0, IR_RANGE) == math.inf
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 5), st.lists(st.tuples(st.floats(0.0, 0.75), st.floats(0.0, 0.6),
+                                             st.sampled_from([0.0, 1.0, -2.5, 3.0])),
+                                   min_size=1, max_size=6))
+def test_all_sensors_read_what_each_reads_alone(seed: int,
+                                                poses: list[tuple[float, float, float]]
+                                                ) -> None:
+    world = _world(seed)
+    caster = IrCaster(world, Clearance(world).lower_grid)
+    # Headings repeat on purpose: directions are kept while the heading stays the same.
+    for x, y, theta in poses:
+        alone = tuple(caster.read(x, y, theta, angle, 0.05) for angle in LIGHT_BUMP_ANGLES)
+        assert caster.read_all(x, y, theta, LIGHT_BUMP_ANGLES, 0.05, 0.0) == alone
