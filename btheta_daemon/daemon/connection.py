@@ -103,7 +103,7 @@ class RobotConnection:
         self._reader: asyncio.Task[None] | None = None
         self._on_frame: FrameHandler | None = None
         self._gate: asyncio.Event | None = None
-        self._drive_cache: dict[WheelCommand, tuple[bytes, str]] = {}
+        self._drive_cache: dict[tuple[int, int], tuple[bytes, str]] = {}
         self.on_sent: Callable[[bytes, str], None] | None = None
         # Called by the reader with a LinkLostError; returns once the link is back.
         self.recover: Callable[[LinkLostError], Awaitable[None]] | None = None
@@ -221,10 +221,13 @@ class RobotConnection:
         """
         if self.phase not in (Phase.SAFE, Phase.STREAMING):
             raise RobotLinkError(f"drive command refused in phase {self.phase.value}")
-        cached = self._drive_cache.get(command)
+        # Keyed by the speeds: a pair of ints hashes and compares in C, the dataclass does
+        # both in Python.
+        key = (command.right, command.left)
+        cached = self._drive_cache.get(key)
         if cached is None:
-            cmd = DriveDirect(command.right, command.left)
-            cached = self._drive_cache[command] = (encode(cmd, self.model), describe(cmd))
+            cmd = DriveDirect(*key)
+            cached = self._drive_cache[key] = (encode(cmd, self.model), describe(cmd))
         try:
             await self.transport.write(cached[0])
         except (TransportError, OSError) as exc:
