@@ -79,11 +79,14 @@ class SafetyParams:
     # wheel at the end of a profile may be below what the stasis sensor notices.
     stuck_min_speed: int = 40
     # This many stuck events within stuck_window seconds: the robot is wedged where its
-    # touch sensors cannot tell the planner (measured: a wedged run on paper-300-01 got one
-    # every ~7 s for 3 h until the battery ran low; a healthy room run, 4 in an hour).
-    # End the run with its state saved instead of pushing against the wedge forever.
-    stuck_repeats: int = 10
-    stuck_window: float = 120.0
+    # touch sensors cannot tell the planner. End the run with its state saved instead of
+    # pushing against the wedge forever. Measured: a wedged run on paper-300-01 got one
+    # every ~7 s for 3 h until the battery ran low; healthy runs a few an hour; but a robot
+    # squeezing through a gap barely wider than itself (paper-400-02, between the ellipse
+    # and the wall) gets one every 5 s for a minute or two while it crawls on: 10 in 2 min
+    # ended that run at 22.6 %.
+    stuck_repeats: int = 40
+    stuck_window: float = 600.0
     # Below this share of capacity the robot must still be able to reach its dock.
     low_battery: float = 0.10
     # Battery readings wander a little; require the low value this long.

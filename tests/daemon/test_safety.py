@@ -180,12 +180,13 @@ def _push(sup: SafetySupervisor, start: float, seconds: float) -> list[SafetyEve
 
 def test_a_robot_stuck_again_and_again_is_wedged_and_the_run_ends() -> None:
     sup = _supervisor()
+    repeats = SafetyParams().stuck_repeats
     events: list[SafetyEvent] = []
     t = 0.0
-    for _ in range(9):  # nine stucks in a short while: each reported, the run goes on
+    for _ in range(repeats - 1):  # stuck after stuck: each reported, the run goes on
         events += _push(sup, t, 0.5)
         t += 2.0
-    assert [e.kind for e in events] == [EventKind.STUCK] * 9
+    assert [e.kind for e in events] == [EventKind.STUCK] * (repeats - 1)
     assert not any(e.fatal for e in events) and sup.end_reason is None
     events = _push(sup, t, 0.5)
     assert events[-1].fatal and "wedged" in events[-1].detail
