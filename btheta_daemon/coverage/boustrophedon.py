@@ -38,10 +38,6 @@ SIDE_CELLS = {"E": ("NE", "E", "SE"), "W": ("NW", "W", "SW")}
 # cell centres leave a scallop unless the boundary sweep reached it.
 PROBE_SAMPLE_ACROSS = (-0.9, 0.9)
 PROBE_SAMPLE_AHEAD = (0.5, 0.8)
-# The most cells a lane-end hook covers beyond a new column's entry point: each costs a
-# diameter twice, against a region of its own later (a backtracking trip of 2-15 d); 3 and
-# 6 measured alike on the bench maps, 3 keeps the detours short.
-HOOK_CELLS = 3
 
 
 def direction_order(model: ModelM, cell: Cell, vertical: str, side: str) -> list[str]:
@@ -64,16 +60,12 @@ def direction_order(model: ModelM, cell: Cell, vertical: str, side: str) -> list
 
 
 def _cut_corner(model: ModelM, cell: Cell, name: str) -> bool:
-    """A diagonal move past a cell the robot touched an obstacle in is not tried: the disc
-    would sweep that cell's corner. Besides saving a bump, this keeps the cell diagonally
-    across unprobed, so the lane that reaches it later still drives to contact at its end.
-    Past a cell a closed loop inferred to be an obstacle the diagonal is tried (section
-    3.2.2's NE first): leaving it out there made an ending point of nearly every lane end
-    beside a staircase edge (bench, paper-style maps: median efficiency 0.589 -> 0.603;
-    leaving out no diagonal at all cost the furnished room 0.14 % of coverage)."""
+    """A diagonal move past a cell known to hold an obstacle is not tried: the disc would
+    sweep that cell's corner. Besides saving a bump, this keeps the cell diagonally across
+    unprobed, so the lane that reaches it later still drives to contact at its end."""
     if len(name) != 2:
         return False
-    return step(cell, name[0]) in model.touched or step(cell, name[1]) in model.touched
+    return (model.has_obstacle(step(cell, name[0])) or model.has_obstacle(step(cell, name[1])))
 
 
 def next_heading_state(name: str, vertical: str, side: str) -> tuple[str, str]:
@@ -165,15 +157,12 @@ def boustrophedon(robot: Robot, mover: Mover, cell: Cell, vertical: str = "N",
             if (yield from _move_via(robot, mover, cell, via, step(cell, name))):
                 vertical, side = next_heading_state(name, vertical, side)
                 cell = step(cell, name)
-                yield from _hook(robot, mover, cell, VERTICAL_OPPOSITE[vertical])
             continue
         name = order[0]
         target = step(cell, name)
         if (yield from mover.move(cell, target, "boustrophedon")):
             vertical, side = next_heading_state(name, vertical, side)
             cell = target
-            if name not in VERTICAL_OPPOSITE:
-                yield from _hook(robot, mover, cell, VERTICAL_OPPOSITE[vertical])
 
 
 def _dogleg(model: ModelM, cell: Cell, vertical: str, side: str,
@@ -205,30 +194,6 @@ def _move_via(robot: Robot, mover: Mover, cell: Cell, via: Cell, target: Cell
         return True
     yield from robot.drive_to(here, "boustrophedon")
     return False
-
-
-def _hook(robot: Robot, mover: Mover, cell: Cell, way: str, limit: int = HOOK_CELLS
-          ) -> Behaviour[None]:
-    """After a lateral move into a new column, cover the cells of that column beyond the
-    entry point in the old lane's direction first (up to HOOK_CELLS), then drive back to
-    the entry cell: the lane then sweeps the column the other way. Left alone those cells
-    become one-cell regions the robot must come back for later."""
-    start = robot.m.centre(cell)
-    here = cell
-    column: list[tuple[float, float]] = []
-    for _ in range(limit):
-        ahead = step(here, way)
-        if robot.m.is_blocked(ahead):
-            break
-        if not (yield from mover.move(here, ahead, "boustrophedon")):
-            break
-        here = ahead
-        column.append(robot.m.centre(here))
-    if not column:
-        return
-    if _needs_probe(robot, here, way):
-        yield from _probe(robot, here, way)
-    yield from robot.follow([*column[-2::-1], start], "boustrophedon")
 
 
 def _needs_probe(robot: Robot, cell: Cell, vertical: str) -> bool:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from btheta_daemon.coverage.actions import Advance, Bumped, Rotate
+from btheta_daemon.coverage.actions import Advance, Bumped, Completed, Rotate
 from btheta_daemon.coverage.boustrophedon import (
     Mover,
     boustrophedon,
@@ -46,17 +46,10 @@ def test_north_blocked_by_memory_takes_east_side_ne_e_se() -> None:
     assert order[:3] == ["NE", "E", "SE"]
 
 
-def test_diagonal_past_a_touched_obstacle_is_not_tried() -> None:
-    m = _lane_model()
-    m.mark_blocked(step(CELL, "N"), touched=True)
-    assert direction_order(m, CELL, "N", "E")[:2] == ["E", "SE"]
-
-
-def test_diagonal_past_an_inferred_obstacle_is_tried_first() -> None:
-    """A cell a closed loop claimed (blocked without contact) does not rule out NE."""
+def test_diagonal_past_a_known_obstacle_is_not_tried() -> None:
     m = _lane_model()
     m.mark_blocked(step(CELL, "N"))
-    assert direction_order(m, CELL, "N", "E")[:2] == ["NE", "E"]
+    assert direction_order(m, CELL, "N", "E")[:2] == ["E", "SE"]
 
 
 def test_moving_south_blocked_takes_se_e_ne() -> None:
@@ -136,3 +129,31 @@ def test_a_lane_ending_at_an_inferred_obstacle_drives_on_to_contact() -> None:
     assert (0, 1) in robot.m.touched
     back = gen.send(obs)
     assert isinstance(back, (Rotate, Advance))
+
+
+def test_an_ending_point_beside_an_open_diagonal_goes_round_by_the_covered_cell() -> None:
+    """Every neighbour but NE is blocked, and N holds a touched obstacle, so no direction
+    of the lane is left; NE is still reached, through the covered cell to the east."""
+    m = ModelM(0.34)
+    m.add(CELL)
+    for name in ("E", "SE", "S", "SW", "W", "NW"):
+        m.add(step(CELL, name))
+    m.mark_blocked(step(CELL, "N"), touched=True)
+    robot = Robot(PlannerParams(diameter=0.34), 0)
+    robot.m = m
+    x, y = m.centre(CELL)
+    robot.pose = Pose(x, y, math.pi / 2)
+    mover = Mover(robot, boundary=False)
+    assert direction_order(m, CELL, "N", "E") == []
+    gen = boustrophedon(robot, mover, CELL)
+    assert next(gen) == Rotate(0.0, "boustrophedon")
+    east = gen.send(Completed(Pose(x, y, 0.0)))
+    assert isinstance(east, Advance) and math.isclose(east.distance, m.cell_size)
+    ex, ey = m.centre(step(CELL, "E"))
+    turn = gen.send(Completed(Pose(ex, ey, 0.0)))
+    assert isinstance(turn, Rotate) and math.isclose(turn.heading, math.pi / 2)
+    nx, ny = m.centre(step(CELL, "NE"))
+    north = gen.send(Completed(Pose(ex, ey, math.pi / 2)))
+    assert isinstance(north, Advance) and math.isclose(north.distance, m.cell_size)
+    gen.send(Completed(Pose(nx, ny, math.pi / 2)))
+    assert step(CELL, "NE") in m.covered
