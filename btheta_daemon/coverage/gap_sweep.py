@@ -37,6 +37,8 @@ LARGE_GAP_CELLS = 100
 # A way in along a followed boundary ends where the path comes within this many cells of
 # the patch (the robot drives onto it from there).
 ROUTE_ARRIVE_CELLS = 0.5
+# A way in at most this many times the straight distance to its end is taken as it is.
+DETOUR_RATIO = 1.5
 # A patch is left out when this share of it has been swept since it was found.
 SWEPT_ALREADY = 0.5
 # Ways in tried for a large gap that the first could not enter.
@@ -239,7 +241,11 @@ class GapSweep:
                     best = (length, list(way))
             if best is not None:
                 routes.append(best)
-        longest = max((length for length, _ in routes), default=0.0)
+        # Only a way in that wanders (much longer than the straight line to its end) can be
+        # shortened much; the search over swept floor costs tens of milliseconds.
+        winding = [(length, route) for length, route in routes
+                   if length > DETOUR_RATIO * math.dist(start, route[-1])]
+        longest = max((length for length, _ in winding), default=0.0)
         if longest > 0.0:
             # Onto each route over floor already swept, as late as pays off (a way over
             # the mask longer than the longest route cannot pay off: search no further).
