@@ -58,7 +58,6 @@ class BoundaryMemory:
                         return True
         return False
 
-
     def beyond(self, x: float, y: float) -> bool:
         """Whether the point lies on the obstacle side of a followed boundary, within
         BEYOND_RADII of a centre of its path: a cell centred there is out of reach (the

@@ -202,8 +202,7 @@ class GapSweep:
     def _swept_share(self, gap: Gap) -> float:
         """The fraction of the patch's raster points swept by now."""
         swept = self.planner.robot.swept
-        rows = np.floor((gap.points[:, 1] - swept.y0) / swept.cell).astype(int)
-        cols = np.floor((gap.points[:, 0] - swept.x0) / swept.cell).astype(int)
+        rows, cols = swept.indices(gap.points[:, 0], gap.points[:, 1])
         return float(np.mean(swept.grid[rows, cols])) if len(rows) else 1.0
 
     def _loop_routes(self, here: Cell, gap: Gap) -> list[tuple[float, list[tuple[float, float]]]]:

@@ -40,6 +40,13 @@ class SweptMap:
         """(row, column) of the raster cell holding the planner-frame point."""
         return (math.floor((y - self.y0) / self.cell), math.floor((x - self.x0) / self.cell))
 
+    def indices(self, xs: npt.ArrayLike, ys: npt.ArrayLike
+                ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """`index` for many points at once: (rows, columns) arrays."""
+        rows = np.floor((np.asarray(ys, dtype=float) - self.y0) / self.cell)
+        cols = np.floor((np.asarray(xs, dtype=float) - self.x0) / self.cell)
+        return rows.astype(np.int64), cols.astype(np.int64)
+
     def centre(self, row: int, col: int) -> tuple[float, float]:
         return (self.x0 + (col + 0.5) * self.cell, self.y0 + (row + 0.5) * self.cell)
 

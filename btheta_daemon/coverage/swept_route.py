@@ -103,8 +103,7 @@ def shortcut(found: Reach | None, start: Point, route: list[Point]
     rows, cols = mask.shape
     sr, sc = swept.index(*start)
     pts = np.asarray(route, dtype=float)
-    vr = np.floor((pts[:, 1] - swept.y0) / swept.cell).astype(np.int64)
-    vc = np.floor((pts[:, 0] - swept.x0) / swept.cell).astype(np.int64)
+    vr, vc = swept.indices(pts[:, 0], pts[:, 1])
     best: tuple[float, int, int] | None = None
     for dr in range(-JOIN_CELLS, JOIN_CELLS + 1):
         for dc in range(-JOIN_CELLS, JOIN_CELLS + 1):
@@ -222,8 +221,7 @@ def _sight(swept: SweptMap, mask: BoolGrid, a: Point, b: Point) -> bool:
     """Whether every sample of the segment a-b lies on the mask."""
     n = max(1, math.ceil(math.dist(a, b) / swept.cell * SAMPLES_PER_CELL))
     t = np.linspace(0.0, 1.0, n + 1)
-    r = np.floor((a[1] + t * (b[1] - a[1]) - swept.y0) / swept.cell).astype(int)
-    c = np.floor((a[0] + t * (b[0] - a[0]) - swept.x0) / swept.cell).astype(int)
+    r, c = swept.indices(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
     rows, cols = mask.shape
     if r.min() < 0 or c.min() < 0 or r.max() >= rows or c.max() >= cols:
         return False

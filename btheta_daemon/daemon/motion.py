@@ -62,8 +62,12 @@ class Contact:
     # Where the contact really happened when known better than the current odometry (a
     # stuck robot: the pose where forward progress stopped).
     at: Pose | None = None
-    # The bumper switches themselves say so (False: a contact inferred from no progress).
-    felt: bool = True
+
+    @property
+    def felt(self) -> bool:
+        """The bumper switches themselves say so: only a contact inferred from no
+        progress comes with the place it happened (`at`)."""
+        return self.at is None
 
     @property
     def side(self) -> BumpSide | None:

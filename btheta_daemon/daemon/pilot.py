@@ -99,8 +99,7 @@ class Pilot:
         contact = contact_of(frame)
         if self._stuck:  # no progress while driving: a contact ahead, where progress stopped
             self._stuck = False
-            contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose,
-                              felt=False)
+            contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose)
         elif (frame.values.get(_STASIS, 1) & 1) or (
                 not self._driving and not self.safety.stalled):
             # Where the robot last really moved: not after drives that made no progress,

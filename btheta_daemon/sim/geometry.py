@@ -63,6 +63,19 @@ NEAREST_SLACK = HALF_DIAG - 0.5 + 1e-9
 DIST_WINDOW_SLACK = 2 * HALF_DIAG + 0.21
 
 FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+
+def boundary_squares(occupied: BoolArray) -> BoolArray:
+    """Occupied pixels with a free 4-neighbour: the only squares an outside disc can touch
+    first (the image padded by the caller so that its edge counts as occupied)."""
+    free = ~occupied
+    neighbour_free = np.zeros_like(occupied)
+    neighbour_free[1:, :] |= free[:-1, :]
+    neighbour_free[:-1, :] |= free[1:, :]
+    neighbour_free[:, 1:] |= free[:, :-1]
+    neighbour_free[:, :-1] |= free[:, 1:]
+    return occupied & neighbour_free
 
 
 def _square_distance(u: float, v: float, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -221,12 +234,7 @@ class Clearance:
         self._w, self._h = world.width_px, world.height_px
         occ = np.pad(world.occupied, PAD, constant_values=True)
         free = ~occ
-        neighbour_free = np.zeros_like(occ)
-        neighbour_free[1:, :] |= free[:-1, :]
-        neighbour_free[:-1, :] |= free[1:, :]
-        neighbour_free[:, 1:] |= free[:, :-1]
-        neighbour_free[:, :-1] |= free[:, 1:]
-        self._boundary = occ & neighbour_free
+        self._boundary = boundary_squares(occ)
         # Distance between pixel centres to the nearest occupied centre: sizes windows.
         self._centre_dist: FloatArray = ndimage.distance_transform_edt(free)
         # Exact distance from each pixel's square to the nearest occupied square: the EDT of

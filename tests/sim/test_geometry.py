@@ -9,7 +9,7 @@ import numpy.typing as npt
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from btheta_daemon.sim.geometry import Clearance
+from btheta_daemon.sim.geometry import Clearance, boundary_squares
 from btheta_daemon.sim.world import WorldMap
 
 RES = 0.05
@@ -207,14 +207,7 @@ def numpy_contact_points(world: WorldMap, x: float, y: float, reach: float
     """contact_points as numpy would work it out: the nearest point of every square an
     outside disc can touch first (occupied, a free 4-neighbour; the image padded with one
     occupied ring), in row-major order, kept when np.hypot says it is within reach."""
-    occ = np.pad(world.occupied, 1, constant_values=True)
-    free = ~occ
-    beside = np.zeros_like(occ)
-    beside[1:, :] |= free[:-1, :]
-    beside[:-1, :] |= free[1:, :]
-    beside[:, 1:] |= free[:, :-1]
-    beside[:, :-1] |= free[:, 1:]
-    iy, ix = np.nonzero(occ & beside)
+    iy, ix = np.nonzero(boundary_squares(np.pad(world.occupied, 1, constant_values=True)))
     a, b = (ix - 1).astype(np.float64), (iy - 1).astype(np.float64)
     u, v = (x - world.origin[0]) / world.resolution, (y - world.origin[1]) / world.resolution
     limit = reach / world.resolution
