@@ -19,10 +19,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
+from btheta_daemon.coverage.actions import Bumped
 from btheta_daemon.coverage.boustrophedon import boustrophedon
 from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
+from btheta_daemon.coverage.margin_way import margin_way
 from btheta_daemon.coverage.model_m import Cell, ModelM
-from btheta_daemon.coverage.robot import Behaviour
+from btheta_daemon.coverage.robot import Behaviour, cut_path
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
 from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
 
@@ -154,14 +156,23 @@ class GapSweep:
             return
         spent = 0.0
         routes = self._loop_routes(here, gap)
+        if large:
+            way = margin_way(robot.swept, robot.params.radius, robot.m.centre(here), gap.points)
+            routes = [way, *routes] if way is not None else routes
         for length, route in routes[:LARGE_GAP_TRIES if large else 1]:
             spent += 2.0 * length
             if spent > self._budget([gap]):
                 break
             robot.stats.gap_visits += 1
-            # Reach the patch along a boundary (swept, so free) and drive onto it; come
-            # back the same way.
-            yield from robot.follow(route, "backtracking")
+            # Reach the patch over swept floor (so free) and drive onto it; come back the
+            # same way.
+            obs = yield from robot.follow(route, "backtracking")
+            if isinstance(obs, Bumped):
+                # Stopped on the way (odometry drifts): back the way it came, and try the
+                # next way in rather than cover from where it stopped.
+                done = cut_path([robot.m.centre(here), *route], obs.travelled)
+                yield from robot.follow([*done[::-1][1:]], "backtracking")
+                continue
             entered = yield from self._enter(gap, large, drive_first=False)
             back = [*route[::-1][1:], robot.m.centre(here)]
             self._home.append(partial(self._return_to, route[-1]))

@@ -84,7 +84,7 @@ def reach(swept: SweptMap, mask: BoolGrid, start: Point) -> Reach | None:
         return None
     mask = mask.copy()
     mask[sr, sc] = True
-    index, r, c, dist, pred = _search(mask, (sr, sc))
+    index, r, c, dist, pred = search_mask(mask, (sr, sc))
     return Reach(swept, mask, start, index, r, c, dist, pred)
 
 
@@ -168,10 +168,11 @@ def _length(start: Point, route: list[Point]) -> float:
     return sum(math.dist(a, b) for a, b in pairwise([start, *route]))
 
 
-def _search(mask: BoolGrid, start: tuple[int, int]
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def search_mask(mask: BoolGrid, start: tuple[int, int], factor: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Dijkstra over the mask's cells from start: the index of each cell, the rows and
-    columns of the indexed cells, distances, predecessors."""
+    columns of the indexed cells, distances, predecessors. A step costs its length in
+    cells, times the mean of factor (a grid like mask) at its two ends when given."""
     rows, cols = mask.shape
     index = np.full(mask.shape, -1, dtype=np.int64)
     flat = np.flatnonzero(mask)
@@ -189,7 +190,11 @@ def _search(mask: BoolGrid, start: tuple[int, int]
         keep = to >= 0
         src.append(np.arange(flat.size)[keep])
         dst.append(to[keep])
-        weight.append(np.full(int(keep.sum()), w))
+        if factor is None:
+            weight.append(np.full(int(keep.sum()), w))
+        else:
+            ends = factor.ravel()[flat]
+            weight.append(w * 0.5 * (ends[keep] + ends[to[keep]]))
     graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))),
                        shape=(flat.size, flat.size))
     dist, pred = dijkstra(graph, indices=int(index[start]), return_predecessors=True)
