@@ -96,6 +96,15 @@ MAX_STALLED_DRIVES = 200
 STALL_TRAVEL_RADII = 0.05
 # Seeks without a contact before the follower gives up (it has lost the boundary).
 MAX_SEEKS = 16
+# Wedged (a full turn of probes from one spot, or MAX_STALLED_DRIVES, without a way on):
+# e.g. the disc touches both sides of a passage exactly as wide as itself, where only the
+# way along it is free, a direction no probe of a turn step finds. The follower backs out
+# along its own path this many radii (swept, so free; far enough that the far side's corner
+# no longer pins it) and circles the far side from there: the passage is a dead end.
+WEDGE_BACK_RADII = 0.25
+# A second wedge within this many radii of an earlier one of the same follow: backing out
+# did not get it round, give the loop up.
+WEDGE_SAME_RADII = 0.5
 
 
 @dataclass(slots=True)
@@ -146,6 +155,8 @@ class BoundaryFollower:
         self._last_square = self.start
         self.path: list[tuple[float, float]] = [self.start]
         self.loop = LoopWatch(self.start, self.step, self.path)
+        # Where the follower was wedged and backed out from.
+        self._wedges: list[tuple[float, float]] = []
 
     def run(self) -> Behaviour[bool]:
         """Follow until the loop closes (True) or the boundary is lost (False)."""
@@ -172,20 +183,22 @@ class BoundaryFollower:
             if self.travelled > self.limit:
                 return False
             self._stalled = 0 if moved > STALL_TRAVEL_RADII * self.step else self._stalled + 1
-            if self._stalled > MAX_STALLED_DRIVES:
-                # Odometry says it has been turning on the spot: stuck, give the loop up.
-                return False
+            if self._stalled > MAX_STALLED_DRIVES or (
+                    isinstance(obs, Bumped) and not self._on_bump(obs, moved)):
+                # Odometry says it has been turning on the spot: wedged; back out once,
+                # else give the loop up.
+                if not (yield from self._back_out()):
+                    return False
+                continue
             if isinstance(obs, Bumped):
-                if not self._on_bump(obs, moved):
-                    return False
-            else:
-                self.trace.squeeze = None
-                self.trace.squeeze_failed = False
-                if self.trace.seeks == 0:
-                    self.trace.out_length = moved
-                self.trace.seeks += 1
-                if self.trace.seeks > MAX_SEEKS:
-                    return False
+                continue
+            self.trace.squeeze = None
+            self.trace.squeeze_failed = False
+            if self.trace.seeks == 0:
+                self.trace.out_length = moved
+            self.trace.seeks += 1
+            if self.trace.seeks > MAX_SEEKS:
+                return False
 
     def _next_motion(self) -> tuple[float, float]:
         t, s = self.trace, self.sign
@@ -316,6 +329,34 @@ class BoundaryFollower:
         t.error = max(t.error, self.turn)
         return self._turn(wrap_angle(tangent - s * out))
 
+    def _back_out(self) -> Behaviour[bool]:
+        """Out of a wedge: back along the path WEDGE_BACK_RADII, then circle the far side
+        (the point a radius from the wedge on the follow side of the way back). False when
+        it was wedged here before or has no path to back along."""
+        robot, t = self.robot, self.trace
+        here = robot.xy
+        limit = WEDGE_SAME_RADII * self.step
+        back = _back_along(self.path, WEDGE_BACK_RADII * self.step)
+        if not back or any(math.dist(here, w) <= limit for w in self._wedges):
+            return False
+        self._wedges.append(here)
+        obs = yield from robot.follow(back, "boundary")
+        driven = back if not isinstance(obs, Bumped) else [robot.xy]
+        before = here
+        for point in driven:
+            self.travelled += math.dist(before, point)
+            self.path.append(point)
+            # Indexed for later loop tests; a way back cannot close the loop itself.
+            self.loop.closed(before, point, self.travelled)
+            before = point
+        last = self.path[-2] if len(self.path) >= 2 else here
+        away = math.atan2(robot.xy[1] - last[1], robot.xy[0] - last[0])
+        t.contact, t.tangent = here, away
+        t.seeks, t.cornering, t.error = 1, True, self.turn
+        t.squeeze, t.squeeze_failed, t.probes, t.spun, t.straight = None, False, 0, 0.0, 0.0
+        self._stalled = 0
+        return True
+
     def _corner_tangent(self, heading: float, side: BumpSide, here: tuple[float, float]
                         ) -> float:
         t, s, r = self.trace, self.sign, self.step
@@ -337,3 +378,21 @@ class BoundaryFollower:
         if math.dist(self._last_square, (x, y)) >= self.step * 0.999:
             self.robot.b.add(x, y)
             self._last_square = (x, y)
+
+
+def _back_along(path: list[tuple[float, float]], length: float) -> list[tuple[float, float]]:
+    """The path's points back from its end over `length` of travel (the last one cut at
+    that length); empty when the path has no length."""
+    out: list[tuple[float, float]] = []
+    left = length
+    for k in range(len(path) - 1, 0, -1):
+        b, a = path[k], path[k - 1]
+        seg = math.dist(a, b)
+        if seg >= left:
+            u = left / seg
+            out.append((b[0] + u * (a[0] - b[0]), b[1] + u * (a[1] - b[1])))
+            return out
+        if seg > 0.0:
+            out.append(a)
+        left -= seg
+    return out

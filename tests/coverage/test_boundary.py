@@ -150,6 +150,28 @@ def test_follower_never_enters_an_obstacle() -> None:
         assert clearance.is_valid(x, y, RADIUS)
 
 
+@pytest.mark.parametrize(("start", "mode"), [((0.5, 1.5), "rdbm"), ((1.5, 0.3), "rdbm"),
+                                           ((0.5, 1.0), "ldbm")])
+def test_follower_backs_out_of_a_passage_exactly_as_wide_as_the_disc(
+        start: tuple[float, float], mode: str) -> None:
+    """A box leaves a passage of exactly d to the north wall (box top 1.68 m, wall 2.02 m):
+    at its ends the disc can touch both sides, where only the way along is free, which no
+    probe of a turn step finds. The follower takes the passage for a dead end, backs out,
+    goes round the box and closes its loop (RDBM from these starts gave up wedged at the
+    east end, leaving the box's far faces unfollowed and the loop open)."""
+    box = (2.0, 0.5, 2.5, 1.6875)
+    world = room(3.0, 2.0, boxes=[box])
+    origin = Pose(*start, math.pi / 2)
+    run = follow_boundary(world, origin, mode)  # type: ignore[arg-type]
+    assert run.closed
+    clearance = Clearance(world)
+    for x, y in run.executor.trajectory:
+        assert clearance.is_valid(x, y, RADIUS)
+    report = judge(world, np.asarray(run.executor.trajectory), start, RADIUS)
+    band = report.accessible & _band_mask(world, report.accessible.shape, box, 2 * RADIUS)
+    assert (report.covered & band).sum() / band.sum() >= 0.995
+
+
 def _band_mask(world: WorldMap, shape: tuple[int, int],
                box: tuple[float, float, float, float], width: float) -> np.ndarray:
     """Fine-raster cells within width of the box."""
