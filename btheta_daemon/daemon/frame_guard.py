@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
+from operator import itemgetter, le
 
 from btheta_daemon.daemon.primitives import FRAME_PERIOD, STOP, WheelCommand
 from btheta_daemon.oi.odometry import COUNTS_PER_MM
@@ -60,15 +61,23 @@ class Verdict(enum.Enum):
     REBASE = "rebase"  # implausible again and again: true after all; re-anchor odometry
 
 
+_NO_HAZARDS: frozenset[str] = frozenset()
+
+
 def _hazards(values: Mapping[int, int]) -> frozenset[str]:
+    get = values.get
+    bumps, over = get(7, 0), get(14, 0)
+    cliff = get(9, 0) or get(10, 0) or get(11, 0) or get(12, 0)
+    if not (bumps & (_BUMP_BITS | _DROP_BITS) or over & _OVERCURRENT_BITS or cliff):
+        return _NO_HAZARDS  # nearly every frame: one shared empty set, nothing built
     found = set()
-    if values.get(7, 0) & _BUMP_BITS:
+    if bumps & _BUMP_BITS:
         found.add("bump")
-    if values.get(7, 0) & _DROP_BITS:
+    if bumps & _DROP_BITS:
         found.add("drop")
-    if values.get(14, 0) & _OVERCURRENT_BITS:
+    if over & _OVERCURRENT_BITS:
         found.add("overcurrent")
-    if any(values.get(pid, 0) for pid in _CLIFFS):
+    if cliff:
         found.add("cliff")
     return frozenset(found)
 
@@ -80,6 +89,7 @@ class FrameGuard:
         self._model: RobotModel = model
         self._bumps_max = BUMPS_MAX[model]
         self._last: Mapping[int, int] | None = None
+        self._last_hazards = _NO_HAZARDS  # _hazards(self._last), kept with it
         self._last_t = 0.0
         self._suspect: frozenset[str] | None = None
         self._refuted: dict[str, float] = {}
@@ -87,10 +97,14 @@ class FrameGuard:
         self.rejected = 0
         self.suspects = 0
         self.rebased = 0
+        # MAXIMA's packets in one C call (a stream frame holds them all) and their limits.
+        self._ranged = itemgetter(*MAXIMA)
+        self._tops = tuple(MAXIMA.values())
 
     def reset(self) -> None:
         """After a gap (reconnect, restart): nothing to compare the next frame with."""
         self._last = None
+        self._last_hazards = _NO_HAZARDS
         self._suspect = None
 
     def check(self, values: Mapping[int, int], now: float,
@@ -107,53 +121,74 @@ class FrameGuard:
             self.rebased += 1
             self._rejects = 0
             self._suspect = None
-            self._last, self._last_t = values, now
+            self._keep(values, _hazards(values), now)
             return Verdict.REBASE
         self._rejects = 0
-        hazards = _hazards(values)
-        if "overcurrent" in hazards and self._stalled(values, command):
-            hazards = hazards - {"overcurrent"}  # confirmed by the encoder: no need to wait
-        before = _hazards(self._last) if self._last is not None else frozenset()
-        new = hazards - before
-        recent = {h for h, t in self._refuted.items() if now - t <= REPEAT_WINDOW}
-        if (new and self._last is not None and self._suspect != hazards
-                and not new <= recent):
-            self._suspect = hazards
-            self.suspects += 1
+        seen = hazards = _hazards(values)
+        if hazards and self._suspects_new(values, hazards, now, command):
             return Verdict.SUSPECT
         if self._suspect is not None:
+            if "overcurrent" in hazards and self._stalled(values, command):
+                hazards = hazards - {"overcurrent"}
             for hazard in self._suspect - hazards:
                 # Gone once the wheels stopped: a glitch, or a hazard that only shows
                 # while driving (an overcurrent); if it comes back soon, it is real.
                 self._refuted[hazard] = now
         self._suspect = None
-        self._last = values
-        self._last_t = now
+        self._keep(values, seen, now)
         return Verdict.OK
 
-    def _plausible(self, values: Mapping[int, int], now: float) -> bool:
-        if values.get(7, 0) & ~self._bumps_max:
+    def _suspects_new(self, values: Mapping[int, int], hazards: frozenset[str], now: float,
+                      command: WheelCommand) -> bool:
+        """Whether this frame shows a new hazard to hold as suspect (and holds it)."""
+        if "overcurrent" in hazards and self._stalled(values, command):
+            hazards = hazards - {"overcurrent"}  # confirmed by the encoder: no need to wait
+        new = hazards - self._last_hazards
+        if not new or self._last is None or self._suspect == hazards:
             return False
-        for pid, top in MAXIMA.items():
-            value = values.get(pid)
-            if value is not None and not 0 <= value <= top:
-                return False
+        recent = {h for h, t in self._refuted.items() if now - t <= REPEAT_WINDOW}
+        if new <= recent:
+            return False
+        self._suspect = hazards
+        self.suspects += 1
+        return True
+
+    def _keep(self, values: Mapping[int, int], hazards: frozenset[str], now: float) -> None:
+        """The frame to judge the next against, and its hazards (unconfirmed ones too)."""
+        self._last, self._last_hazards, self._last_t = values, hazards, now
+
+    def _in_range(self, values: Mapping[int, int]) -> bool:
+        try:
+            ranged: tuple[int, ...] = self._ranged(values)
+        except KeyError:  # a frame without some of MAXIMA's packets: one at a time
+            for pid, top in MAXIMA.items():
+                value = values.get(pid)
+                if value is not None and not 0 <= value <= top:
+                    return False
+            return True
+        return min(ranged) >= 0 and all(map(le, ranged, self._tops))
+
+    def _plausible(self, values: Mapping[int, int], now: float) -> bool:
+        get = values.get
+        if get(7, 0) & ~self._bumps_max or not self._in_range(values):
+            return False
         last = self._last
         if last is None:
             return True
         # Frames' worth of time since the last good frame (at least one).
         frames = max(1.0, (now - self._last_t) / FRAME_PERIOD + 1.0)
-        if values.get(26) != last.get(26):
+        if get(26) != last.get(26):
             return False
-        if not self._steps_ok(values, last, 25, MAX_CHARGE_STEP * frames):
+        if not _step_ok(get(25), last.get(25), MAX_CHARGE_STEP * frames):
             return False
-        if not self._steps_ok(values, last, 22, MAX_VOLTAGE_STEP):
+        if not _step_ok(get(22), last.get(22), MAX_VOLTAGE_STEP):
             return False
         if self._model == "create2":
             limit = MAX_COUNTS_PER_FRAME * frames
-            return all(self._counts_ok(values, last, pid, limit) for pid in (43, 44))
-        return (abs(values.get(19, 0)) <= MAX_MM_PER_FRAME * frames
-                and abs(values.get(20, 0)) <= MAX_DEG_PER_FRAME * frames)
+            return (_counts_ok(get(43), last.get(43), limit)
+                    and _counts_ok(get(44), last.get(44), limit))
+        return (abs(get(19, 0)) <= MAX_MM_PER_FRAME * frames
+                and abs(get(20, 0)) <= MAX_DEG_PER_FRAME * frames)
 
     def _stalled(self, values: Mapping[int, int], command: WheelCommand) -> bool:
         """An overcurrent bit whose wheel was driven and whose encoder did not move."""
@@ -166,17 +201,13 @@ class FrameGuard:
                 return True
         return False
 
-    @staticmethod
-    def _steps_ok(values: Mapping[int, int], last: Mapping[int, int], pid: int,
-                  limit: float) -> bool:
-        now, before = values.get(pid), last.get(pid)
-        return now is None or before is None or abs(now - before) <= limit
 
-    @staticmethod
-    def _counts_ok(values: Mapping[int, int], last: Mapping[int, int], pid: int,
-                   limit: float) -> bool:
-        now, before = values.get(pid), last.get(pid)
-        if now is None or before is None:
-            return True
-        delta = ((now - before + 0x8000) & 0xFFFF) - 0x8000  # 16-bit roll-over
-        return abs(delta) <= limit
+def _step_ok(now: int | None, before: int | None, limit: float) -> bool:
+    return now is None or before is None or abs(now - before) <= limit
+
+
+def _counts_ok(now: int | None, before: int | None, limit: float) -> bool:
+    if now is None or before is None:
+        return True
+    delta = ((now - before + 0x8000) & 0xFFFF) - 0x8000  # 16-bit roll-over
+    return abs(delta) <= limit

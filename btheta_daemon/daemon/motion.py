@@ -97,6 +97,21 @@ class MotionStep:
     turn_scale: float | None = None
 
 
+# The steps that only carry a command, by its speeds (built once: most frames are one).
+_COMMAND_STEPS: dict[tuple[int, int], MotionStep] = {}
+_COMMAND_STEPS_LIMIT = 1 << 16
+
+
+def _command_step(command: WheelCommand) -> MotionStep:
+    key = (command.right, command.left)
+    step = _COMMAND_STEPS.get(key)
+    if step is None:
+        if len(_COMMAND_STEPS) >= _COMMAND_STEPS_LIMIT:
+            _COMMAND_STEPS.clear()
+        step = _COMMAND_STEPS[key] = MotionStep(command)
+    return step
+
+
 @dataclass(frozen=True, slots=True)
 class _Hit:
     side: BumpSide
@@ -156,7 +171,7 @@ class MotionController:
 
     def step(self, pose: Pose, contact: Contact = NO_CONTACT) -> MotionStep:
         if self._action is None or self._plan is None:
-            return MotionStep(STOP)
+            return _command_step(STOP)
         self._pose_now = pose
         correction: Pose | None = None
         if self._current is None:
@@ -175,6 +190,8 @@ class MotionController:
                 self._current.switches = (contact.bump_left, contact.bump_right)
             command = self._current.step(pose)
             if command is not None:
+                if correction is None:
+                    return _command_step(command)
                 return MotionStep(command, None, correction)
             spin = self._current
             fixed = self._segment_done(pose)

@@ -49,13 +49,23 @@ class Tick:
     passive: bool  # the OI says Passive while we hold Safe: a safety trip, take control again
 
 
+# Contacts are immutable and a frame's sensors take one of 32 combinations: each is built
+# once (a frozen dataclass costs more to build than the frame's other contact work).
+_CONTACTS: dict[tuple[int, bool, bool, bool], Contact] = {}
+
+
 def contact_of(values: Mapping[int, int] | SensorFrame) -> Contact:
     """The contact sensors of one frame: bumpers (7), light bumper (45, C2), cliffs (9-12)."""
     get = values.get
-    bumps = get(7) or 0
-    return Contact(bump_left=bool(bumps & _BUMP_LEFT), bump_right=bool(bumps & _BUMP_RIGHT),
-                   near=bool((get(45) or 0) & _LIGHT_AHEAD),
-                   cliff_left=bool(get(9) or get(10)), cliff_right=bool(get(11) or get(12)))
+    key = ((get(7) or 0) & (_BUMP_LEFT | _BUMP_RIGHT), bool((get(45) or 0) & _LIGHT_AHEAD),
+           bool(get(9) or get(10)), bool(get(11) or get(12)))
+    contact = _CONTACTS.get(key)
+    if contact is None:
+        bumps, near, cliff_left, cliff_right = key
+        contact = _CONTACTS[key] = Contact(
+            bump_left=bool(bumps & _BUMP_LEFT), bump_right=bool(bumps & _BUMP_RIGHT),
+            near=near, cliff_left=cliff_left, cliff_right=cliff_right)
+    return contact
 
 
 class Pilot:
@@ -96,11 +106,12 @@ class Pilot:
     def on_frame(self, frame: SensorFrame, now: float) -> Tick:
         self.frames += 1
         self.pose = self.to_planner(self.odometry.update(frame))
-        contact = contact_of(frame)
+        values = frame.values
+        contact = contact_of(values)
         if self._stuck:  # no progress while driving: a contact ahead, where progress stopped
             self._stuck = False
             contact = Contact(bump_left=True, bump_right=True, at=self._progress_pose)
-        elif (frame.values.get(_STASIS, 1) & 1) or (
+        elif (values.get(_STASIS, 1) & 1) or (
                 not self._driving and not self.safety.stalled):
             # Where the robot last really moved: not after drives that made no progress,
             # whose odometry is all phantom.
@@ -120,14 +131,16 @@ class Pilot:
                 self.odometry.calibrate(step.turn_scale)
                 self.pose = self.to_planner(self.odometry.pose)
             wanted, observation = step.command, step.observation
-        verdict = self.safety.on_frame(frame.values, now, wanted)
+        verdict = self.safety.on_frame(values, now, wanted)
         command = self.safety.permit(wanted)
         self._driving = command.right > 0 and command.left > 0
-        if command != wanted:
+        if command is not wanted and command != wanted:  # permit() returns it or STOP
             self._hold()
-        self._note(verdict)
-        return Tick(self.pose, command, observation, verdict.events, verdict.end_run,
-                    passive=self._passive(frame.values.get(35)))
+        events = verdict.events
+        if events:
+            self._note(verdict)
+        return Tick(self.pose, command, observation, events, verdict.end_run,
+                    self._passive(values.get(35)))
 
     def _passive(self, mode: int | None) -> bool:
         # Some Roomba 6xx firmware reports the OI mode plus one (open-interface notes): the

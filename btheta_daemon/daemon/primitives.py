@@ -81,13 +81,27 @@ class MotionParams:
     calibration_turn_speed: float = 0.05
 
 
+# The commands to_wheels has built, by speeds: a run drives a few thousand distinct pairs,
+# and a frozen dataclass with its range check costs more to build than to look up.
+_COMMANDS: dict[tuple[int, int], WheelCommand] = {}
+_COMMANDS_LIMIT = 1 << 16
+
+
 def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:
     """Unicycle (v m/s, omega rad/s CCW) to Drive Direct mm/s, clamped to the OI's range."""
     half = omega * wheel_base / 2.0
     right = round((v + half) * 1000.0)
     left = round((v - half) * 1000.0)
-    scale = max(abs(right), abs(left), MAX_WHEEL_MM_S) / MAX_WHEEL_MM_S
-    return WheelCommand(round(right / scale), round(left / scale))
+    if abs(right) > MAX_WHEEL_MM_S or abs(left) > MAX_WHEEL_MM_S:
+        scale = max(abs(right), abs(left)) / MAX_WHEEL_MM_S
+        right, left = round(right / scale), round(left / scale)
+    key = (right, left)
+    command = _COMMANDS.get(key)
+    if command is None:
+        if len(_COMMANDS) >= _COMMANDS_LIMIT:
+            _COMMANDS.clear()
+        command = _COMMANDS[key] = WheelCommand(right, left)
+    return command
 
 
 class Primitive(Protocol):
@@ -194,6 +208,8 @@ class Straight:
         self.heading = wrap_angle(heading)
         self.distance = distance
         self._dir = 1.0 if distance >= 0.0 else -1.0
+        # The line's direction, worked out once (progress and cross_track need it per frame).
+        self._ux, self._uy = math.cos(self.heading), math.sin(self.heading)
         self._top = speed
         self._p = params
         self._v = 0.0
@@ -202,7 +218,7 @@ class Straight:
 
     def progress(self, pose: Pose) -> float:
         """Signed distance travelled along the line (positive in the segment's direction)."""
-        ux, uy = math.cos(self.heading), math.sin(self.heading)
+        ux, uy = self._ux, self._uy
         along = (pose.x - self.start.x) * ux + (pose.y - self.start.y) * uy
         return along * self._dir
 
@@ -212,7 +228,7 @@ class Straight:
 
     def cross_track(self, pose: Pose) -> float:
         """Offset to the left of the line, metres."""
-        ux, uy = math.cos(self.heading), math.sin(self.heading)
+        ux, uy = self._ux, self._uy
         return (pose.y - self.start.y) * ux - (pose.x - self.start.x) * uy
 
     def step(self, pose: Pose) -> WheelCommand | None:

@@ -68,6 +68,9 @@ class ResyncPilot(Pilot):
         self._marks = marks
         self._gap: PoseMark | None = resume
         self._last: PoseMark | None = None
+        # The last frame's pose, frame and time, made into `_last` only when asked for
+        # (a PoseMark per frame costs more than the rest of the frame's bookkeeping).
+        self._unmarked: tuple[Pose, SensorFrame, float] | None = None
         # A restart: the interrupted action (the planner's first) began at resume_start.
         self._resume_start = resume_start
         self._first_pending = resume_start is not None
@@ -80,11 +83,19 @@ class ResyncPilot(Pilot):
 
     @property
     def last_mark(self) -> PoseMark | None:
+        return self._mark()
+
+    def _mark(self) -> PoseMark | None:
+        if self._unmarked is not None:
+            pose, frame, now = self._unmarked
+            self._unmarked = None
+            self._last = PoseMark(pose, _counts(frame), now)
         return self._last
 
     def resync(self) -> None:
         """The link is back: the next frame re-initialises the odometry baseline."""
-        self._gap = self._last if self._last is not None else PoseMark(self.pose, None, 0.0)
+        last = self._mark()
+        self._gap = last if last is not None else PoseMark(self.pose, None, 0.0)
         self.motion.hold()
 
     def begin(self, action: Action) -> None:
@@ -118,10 +129,11 @@ class ResyncPilot(Pilot):
         tick = super().on_frame(frame, now)
         tick = self._count_already(tick)
         self._command = tick.command
-        counts = _counts(frame)
-        self._last = PoseMark(tick.pose, counts, now)
+        self._unmarked = (tick.pose, frame, now)
         if self._marks is not None:
-            self._marks.on_frame(self._last)
+            mark = self._mark()
+            assert mark is not None
+            self._marks.on_frame(mark)
         return tick
 
     def _rebase(self, frame: SensorFrame, mark: PoseMark, now: float) -> None:

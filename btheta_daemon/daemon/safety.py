@@ -101,6 +101,11 @@ class Verdict:
     end_run: bool = False
 
 
+# The verdicts of frames without events, by (motion_allowed, end_run).
+_QUIET = {(allowed, end): Verdict(allowed, (), end)
+          for allowed in (False, True) for end in (False, True)}
+
+
 class SafetySupervisor:
     """Tracks hazards; `motion_allowed` is False while any hazard holds."""
 
@@ -186,10 +191,19 @@ class SafetySupervisor:
             self.end_reason = reason
 
     def _verdict(self, events: list[SafetyEvent]) -> Verdict:
-        return Verdict(self.motion_allowed, tuple(events), self.end_reason is not None)
+        allowed, end_run = self.motion_allowed, self.end_reason is not None
+        if not events:  # nearly every frame: one of four shared verdicts
+            return _QUIET[allowed, end_run]
+        return Verdict(allowed, tuple(events), end_run)
 
     def _check_hazards(self, values: Mapping[int, int], now: float,
                        events: list[SafetyEvent]) -> None:
+        get = values.get
+        if not (self._hazards or get(9, 0) or get(10, 0) or get(11, 0) or get(12, 0)
+                or get(PKT_BUMPS_DROPS, 0) & (WHEEL_DROP_MASK | CASTER_DROP_MASK_C1)
+                or get(PKT_OVERCURRENTS, 0) & WHEEL_OVERCURRENT_MASK):
+            self._cliff_since = None  # no hazard before or now: nothing to report
+            return
         found: dict[EventKind, str] = {}
         cliffs = [pid for pid in PKT_CLIFFS if values.get(pid, 0)]
         if cliffs:

@@ -116,13 +116,16 @@ class Odometry:
         return self._pose
 
     def _update_encoders(self, frame: SensorFrame) -> None:
-        left, right = frame.left_encoder, frame.right_encoder
+        values = frame.values
+        left, right = values.get(43), values.get(44)
         if left is None or right is None:
             raise MissingPacketError(
                 "Create 2 odometry needs encoder packets 43 and 44: stream group 100 or 101")
-        if self._last is not None:
-            d_left = counts_to_mm(encoder_delta(self._last[0], left))
-            d_right = counts_to_mm(encoder_delta(self._last[1], right))
+        last = self._last
+        if last is not None:
+            # counts_to_mm(encoder_delta(...)) of each wheel, inlined: this runs every frame.
+            d_left = (((left - last[0] + _HALF) & 0xFFFF) - _HALF) * MM_PER_COUNT
+            d_right = (((right - last[1] + _HALF) & 0xFFFF) - _HALF) * MM_PER_COUNT
             self._move((d_left + d_right) / 2.0 / _MM, (d_right - d_left) / CREATE2_WHEEL_BASE_MM)
         self._last = (left, right)
 

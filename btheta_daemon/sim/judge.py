@@ -306,8 +306,11 @@ def _sweep_spans(out: list[BoolGrid], starts: FloatArray, ends: FloatArray,
             j_lo = np.clip(np.ceil(left - 0.5), 0, n_cols).astype(np.intp)
             j_hi = np.clip(np.floor(right - 0.5) + 1, 0, n_cols).astype(np.intp)
             keep = j_lo < j_hi
-            np.add.at(diff, (rows[keep], j_lo[keep]), 1)
-            np.add.at(diff, (rows[keep], j_hi[keep]), -1)
+            # np.add.at(diff, (rows, j), +-1) as two counts of the flat indices (the same
+            # integers, several times faster).
+            flat, base = diff.reshape(-1), rows[keep] * (n_cols + 1)
+            flat += np.bincount(base + j_lo[keep], minlength=flat.size).astype(np.int32)
+            flat -= np.bincount(base + j_hi[keep], minlength=flat.size).astype(np.int32)
         seg_lo = seg_hi
     for grid, diff in zip(out, diffs, strict=True):
         grid |= np.cumsum(diff, axis=1)[:, :n_cols] > 0
