@@ -36,8 +36,51 @@ def signed_area(points: list[tuple[float, float]]) -> float:
     return float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
-# Obstacle-side masks already filled, per loop (its id) and raster geometry.
-SideCache = dict[tuple[int, tuple[int, ...], float, float], BoolGrid]
+# Each loop's polygon filled once per raster geometry (the raster only grows, by doubling),
+# keyed by the loop (its id) and that geometry: the first row and column of the polygon's
+# box, its inside over the box, and whether the obstacle lies inside.
+SideCache = dict[tuple[int, tuple[int, ...], float, float], tuple[int, int, BoolGrid, bool]]
+# Raster rows and columns (first, end) of a box.
+Box = tuple[int, int, int, int]
+
+
+def _sides(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
+           cache: SideCache | None) -> list[tuple[int, int, BoolGrid, bool]]:
+    out = []
+    for points, mode in loops:
+        if len(points) < 3:
+            continue
+        key = (id(points), swept.grid.shape, swept.x0, swept.y0)
+        side = cache.get(key) if cache is not None else None
+        if side is None:
+            r0, c0, inside = swept.fill_polygon_box(points)
+            obstacle_inside = (signed_area(points) > 0.0) == (mode == "ldbm")
+            side = (r0, c0, inside, obstacle_inside)
+            if cache is not None:
+                cache[key] = side
+        out.append(side)
+    return out
+
+
+def _side_mask(sides: list[tuple[int, int, BoolGrid, bool]], box: Box) -> BoolGrid:
+    """The union of the obstacle sides over the box."""
+    b0, b1, d0, d1 = box
+    mask: BoolGrid = np.zeros((b1 - b0, d1 - d0), dtype=bool)
+    for r0, c0, inside, obstacle_inside in sides:
+        # The part of the polygon's box that lies in this box.
+        lo_r, hi_r = max(r0, b0), min(r0 + inside.shape[0], b1)
+        lo_c, hi_c = max(c0, d0), min(c0 + inside.shape[1], d1)
+        part = inside[lo_r - r0:hi_r - r0, lo_c - c0:hi_c - c0] if (
+            lo_r < hi_r and lo_c < hi_c) else None
+        if obstacle_inside:
+            if part is not None:
+                mask[lo_r - b0:hi_r - b0, lo_c - d0:hi_c - d0] |= part
+            continue
+        outside = np.ones_like(mask)
+        if part is not None:
+            outside[lo_r - b0:hi_r - b0, lo_c - d0:hi_c - d0] = ~part
+        mask |= outside
+    return mask
 
 
 def obstacle_side(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
@@ -48,20 +91,27 @@ def obstacle_side(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], 
     obstacle) and a clockwise one has it outside (the workspace's outer boundary); RDBM is
     the mirror.
     """
-    mask = np.zeros_like(swept.grid)
-    for points, mode in loops:
-        if len(points) < 3:
-            continue
-        key = (id(points), swept.grid.shape, swept.x0, swept.y0)
-        side = cache.get(key) if cache is not None else None
-        if side is None:
-            inside = swept.fill_polygon(points)
-            obstacle_inside = (signed_area(points) > 0.0) == (mode == "ldbm")
-            side = inside if obstacle_inside else ~inside
-            if cache is not None:
-                cache[key] = side
-        mask |= side
-    return mask
+    rows, cols = swept.grid.shape
+    return _side_mask(_sides(swept, loops, cache), (0, rows, 0, cols))
+
+
+def _search_box(grid: BoolGrid, sides: list[tuple[int, int, BoolGrid, bool]]) -> Box | None:
+    """The box round the swept cells and the loops' polygons, with a ring of one cell
+    (within the raster). Beyond it every cell is unswept and inside no polygon, so all of
+    them, and the ring, are free alike or on some loop's obstacle side alike: a patch
+    reaches the box's edge exactly when it reaches the raster's."""
+    spans = [(r0, r0 + inside.shape[0], c0, c0 + inside.shape[1])
+             for r0, c0, inside, _ in sides if inside.size]
+    rows = np.flatnonzero(grid.any(axis=1))
+    if rows.size:
+        cols = np.flatnonzero(grid.any(axis=0))
+        spans.append((int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1))
+    if not spans:
+        return None
+    first = np.min(np.asarray(spans)[:, [0, 2]], axis=0) - 1
+    end = np.max(np.asarray(spans)[:, [1, 3]], axis=0) + 1
+    return (max(int(first[0]), 0), min(int(end[0]), grid.shape[0]),
+            max(int(first[1]), 0), min(int(end[1]), grid.shape[1]))
 
 
 def find_gaps(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
@@ -69,9 +119,16 @@ def find_gaps(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]
     """The unswept patches on the free side of every loop, largest first.
 
     Patches touching the raster's edge are unbounded (no loop closes them off) and left out.
-    cache keeps each loop's obstacle side between calls (the loops' lists must outlive it).
+    cache keeps each loop's polygon between calls (the loops' lists must outlive it). Only
+    the box round the swept floor and the loops is searched (the raster grows by doubling
+    and may be several times larger).
     """
-    free = ~swept.grid & ~obstacle_side(swept, loops, cache)
+    sides = _sides(swept, loops, cache)
+    box = _search_box(swept.grid, sides)
+    if box is None:
+        return []
+    b0, b1, d0, d1 = box
+    free = ~swept.grid[b0:b1, d0:d1] & ~_side_mask(sides, box)
     labels, count = ndimage.label(free)
     if count == 0:
         return []
@@ -79,7 +136,7 @@ def find_gaps(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]
     rows, cols = np.nonzero(labels)
     lab = labels[rows, cols]
     keep = ~np.isin(lab, edge)
-    rows, cols, lab = rows[keep], cols[keep], lab[keep]
+    rows, cols, lab = rows[keep] + b0, cols[keep] + d0, lab[keep]
     if lab.size == 0:
         return []
     sizes = np.bincount(lab, minlength=count + 1)

@@ -117,14 +117,29 @@ class SweptMap:
     def fill_polygon(self, points: list[tuple[float, float]]) -> BoolGrid:
         """The raster cells whose centres lie inside the closed polygon (even-odd rule)."""
         mask = np.zeros_like(self.grid)
+        r0, c0, inside = self.fill_polygon_box(points)
+        mask[r0:r0 + inside.shape[0], c0:c0 + inside.shape[1]] = inside
+        return mask
+
+    def fill_polygon_box(self, points: list[tuple[float, float]]
+                         ) -> tuple[int, int, BoolGrid]:
+        """`fill_polygon` over the raster rows and columns the polygon spans only: the
+        first row and column of that box and the mask over it (empty when the polygon has
+        fewer than three points or lies off the raster)."""
+        empty: BoolGrid = np.zeros((0, 0), dtype=bool)
         if len(points) < 3:
-            return mask
+            return 0, 0, empty
         pts = np.asarray(points, dtype=float)
         xa, ya = pts[:, 0], pts[:, 1]
         xb, yb = np.roll(xa, -1), np.roll(ya, -1)
         rows, cols = self.grid.shape
         r0 = max(self.index(0.0, float(ya.min()))[0], 0)
         r1 = min(self.index(0.0, float(ya.max()))[0], rows - 1)
+        b0 = max(self.index(float(xa.min()), 0.0)[1], 0)
+        b1 = min(self.index(float(xa.max()), 0.0)[1], cols - 1)
+        if r0 > r1 or b0 > b1:
+            return 0, 0, empty
+        mask = np.zeros((r1 - r0 + 1, b1 - b0 + 1), dtype=bool)
         for row in range(r0, r1 + 1):
             yc = self.y0 + (row + 0.5) * self.cell
             crossing = (ya <= yc) != (yb <= yc)
@@ -134,8 +149,8 @@ class SweptMap:
                 yb[crossing] - ya[crossing])
             xc.sort()
             for left, right in zip(xc[0::2], xc[1::2], strict=False):
-                c0 = max(math.ceil((left - self.x0) / self.cell - 0.5), 0)
-                c1 = min(math.floor((right - self.x0) / self.cell - 0.5), cols - 1)
+                c0 = max(math.ceil((left - self.x0) / self.cell - 0.5), b0)
+                c1 = min(math.floor((right - self.x0) / self.cell - 0.5), b1)
                 if c0 <= c1:
-                    mask[row, c0:c1 + 1] = True
-        return mask
+                    mask[row - r0, c0 - b0:c1 - b0 + 1] = True
+        return r0, b0, mask

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from btheta_daemon.coverage.actions import Completed, Finished, Rotate
@@ -134,11 +134,22 @@ def workspaces(draw: st.DrawFn) -> tuple[WorldMap, Pose]:
     return world, Pose(0.2, 0.2, 0.0)
 
 
+# Two boxes east leave a passage exactly d wide to the north wall (box top 1.68 m, wall
+# 2.02 m), a gap narrower than d between them and a 0.48 m passage to the south wall: where
+# the passage ends the disc touches both sides and the boundary follower gave up wedged,
+# leaving its loop open and the boxes' east and south faces unswept (94 %; with two discs
+# and the start south, 73 %). Found by random draws; kept so that every run checks them.
+WEDGE_BOXES = [(2.0, 1.1875, 2.5, 1.6875), (2.0, 0.5, 2.5, 1.0)]
+WEDGE_DISCS = [(0.5, 1.5625, 0.1875), (1.0, 1.0, 0.125)]
+
+
 # Derandomized: a random draw found a room covered only 94 % (a planner defect, open) and
 # CI must not pass or fail by luck; the same six rooms are drawn on every run.
 @settings(max_examples=6, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(workspaces(), st.integers(0, 2**16))
+@example((room(3.0, 2.0, WEDGE_BOXES), Pose(0.5, 1.5, 0.0)), 0)
+@example((room(3.0, 2.0, WEDGE_BOXES, WEDGE_DISCS), Pose(1.140625, 0.5, 0.0)), 128)
 def test_random_workspaces_are_covered_and_never_entered(
         case: tuple[WorldMap, Pose], seed: int) -> None:
     world, start = case

@@ -1,0 +1,84 @@
+"""The unswept patches on the free side of the followed boundaries (coverage/gaps.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from btheta_daemon.coverage.gaps import SideCache, find_gaps, obstacle_side
+from btheta_daemon.coverage.swept import SweptMap
+
+D = 0.34
+R = D / 2
+# A square room's wall-following centre path, clockwise (LDBM keeps the wall on the left,
+# so the obstacle lies outside the loop).
+SIDE = 2.0
+LOOP = [(0.0, 0.0), (0.0, SIDE), (SIDE, SIDE), (SIDE, 0.0)]
+
+
+def _room_swept(sides: int = 4) -> SweptMap:
+    """The loop's first sides swept, and lanes a diameter apart across the room but for
+    one."""
+    swept = SweptMap(D)
+    for a, b in list(zip(LOOP, [*LOOP[1:], LOOP[0]], strict=True))[:sides]:
+        swept.sweep(*a, *b)
+    for k in range(1, 6):
+        if k != 3:
+            swept.sweep(k * D, 0.0, k * D, SIDE)
+    return swept
+
+
+def test_the_strip_a_missing_lane_leaves_is_one_patch_and_the_outside_none() -> None:
+    swept = _room_swept()
+    loops = [(LOOP, "ldbm")]
+    gaps = find_gaps(swept, loops)
+    assert len(gaps) == 1
+    gap = gaps[0]
+    # The strip between the lanes either side of the missing one, x in (2r, 4r) and y
+    # within the band the loop swept: about (2 d - d) x (2 - d) = 0.34 x 1.66 m.
+    area = gap.cells * swept.cell ** 2
+    assert 0.3 * (SIDE - D) <= area <= 0.4 * (SIDE - D)
+    xs, ys = gap.points[:, 0], gap.points[:, 1]
+    assert xs.min() >= 2 * D - R and xs.max() <= 4 * D - R
+    assert ys.min() >= R and ys.max() <= SIDE - R
+    assert swept.index(*gap.target) in {swept.index(x, y) for x, y in gap.points}
+    # The room's outside is the loop's obstacle side.
+    side = obstacle_side(swept, loops)
+    assert side[swept.index(SIDE + 1.0, 1.0)] and not side[swept.index(1.0, 1.0)]
+
+
+def test_a_patch_open_to_the_unswept_outside_is_unbounded() -> None:
+    """With the south side of the loop not swept, the strip runs out past the lanes' ends
+    into the unswept floor round the room, which reaches the raster's edge: no patch."""
+    assert find_gaps(_room_swept(sides=3), []) == []
+    assert len(find_gaps(_room_swept(), [])) == 1
+    # A closed loop bounds its free side by its obstacle side, swept or not.
+    assert len(find_gaps(SweptMap(D), [(LOOP, "ldbm")])) == 1
+
+
+def test_the_patches_do_not_depend_on_how_far_the_raster_has_grown() -> None:
+    """Only the box round the swept floor is searched: a raster grown by a sweep far away
+    (an isolated disc, unbounded around) holds the same patch, and the cache of filled
+    polygons is rebuilt for the new raster geometry."""
+    swept = _room_swept()
+    loops = [(LOOP, "ldbm")]
+    cache: SideCache = {}
+    before = find_gaps(swept, loops, cache=cache)
+    swept.sweep(40.0, 40.0, 40.0, 40.0)
+    after = find_gaps(swept, loops, cache=cache)
+    assert len(cache) == 2
+    assert [(g.target, g.cells) for g in before] == [(g.target, g.cells) for g in after]
+    assert all(np.allclose(a.points, b.points, rtol=0.0, atol=1e-9)
+               for a, b in zip(before, after, strict=True))
+
+
+def test_an_obstacle_inside_a_loop_is_left_out() -> None:
+    """A counter-clockwise LDBM loop encloses its obstacle: the unswept inside is no patch,
+    while the same path followed the other way round (RDBM) has it outside."""
+    swept = SweptMap(D)
+    ring = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+    for a, b in zip(ring, [*ring[1:], ring[0]], strict=True):
+        swept.sweep(*a, *b)
+    assert find_gaps(swept, [(ring, "ldbm")]) == []
+    inside = find_gaps(swept, [(ring, "rdbm")])
+    assert len(inside) == 1
+    assert inside[0].cells * swept.cell ** 2 >= (1.0 - D) ** 2 * 0.9
