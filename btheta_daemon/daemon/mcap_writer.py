@@ -103,6 +103,9 @@ class _File:
         self.writer.add_metadata(METADATA_NAME, dict(metadata))
         self.schemas: dict[str, int] = {}
         self.channels: dict[tuple[str, str], int] = {}
+        # The channel ids of McapLog.frame's records (sensors, pose[, ground truth]) once
+        # its first frame has registered them, by whether the frame carried ground truth.
+        self.frame_channels: dict[bool, tuple[int, ...]] = {}
         self._sized_at = -1  # chunk count when size was last compared (-1: never)
         self.flush()
         fsync_directory(path.parent)  # so the new file's name survives a power cut too
@@ -236,20 +239,38 @@ class McapLog:
         encoder = self._sensors.get(keys)
         if encoder is None:
             encoder = self._sensors[keys] = messages.SensorsEncoder(keys, self._names)
-        add, channel = file.writer.add_message, file.channel
+        add = file.writer.add_message
         try:
-            add(channel(TOPIC_SENSORS, "btheta.OiSensors"), ns, encoder.encode_at(ns, t, values))
-            add(channel(TOPIC_POSE, "foxglove.PoseInFrame"), ns,
-                self._odom.encode_at(ns, t, *pose))
-            self.message_count += 2
-            if truth is not None:
-                add(channel(TOPIC_GROUND_TRUTH, "foxglove.PoseInFrame"), ns,
-                    self._truth.encode_at(ns, t, *truth))
-                self.message_count += 1
+            ids = file.frame_channels.get(truth is not None)
+            if ids is None:  # the file's first frame: register the channels as they are used
+                ids = self._first_frame(file, ns, t, encoder.encode_at(ns, t, values), pose,
+                                        truth)
+            else:
+                add(ids[0], ns, encoder.encode_at(ns, t, values))
+                add(ids[1], ns, self._odom.encode_at(ns, t, *pose))
+                if truth is not None:
+                    add(ids[2], ns, self._truth.encode_at(ns, t, *truth))
+            self.message_count += len(ids)
             if file.reached(self.rotate_bytes):
                 self._rotate()
         except OSError as exc:
             raise LogWriteError(f"cannot write log file {file.path}: {exc.strerror}") from exc
+
+    def _first_frame(self, file: _File, ns: int, t: float, sensors: bytes,
+                     pose: tuple[float, float, float],
+                     truth: tuple[float, float, float] | None) -> tuple[int, ...]:
+        """frame()'s records, each channel registered just before its first message (where
+        the record order of the file puts it); returns the channel ids for later frames."""
+        add, channel = file.writer.add_message, file.channel
+        ids = [channel(TOPIC_SENSORS, "btheta.OiSensors")]
+        add(ids[0], ns, sensors)
+        ids.append(channel(TOPIC_POSE, "foxglove.PoseInFrame"))
+        add(ids[1], ns, self._odom.encode_at(ns, t, *pose))
+        if truth is not None:
+            ids.append(channel(TOPIC_GROUND_TRUTH, "foxglove.PoseInFrame"))
+            add(ids[2], ns, self._truth.encode_at(ns, t, *truth))
+        file.frame_channels[truth is not None] = found = tuple(ids)
+        return found
 
     def command(self, t: float, data: bytes, meaning: str) -> None:
         """Bytes sent to the robot, with what they mean, on /oi/commands."""

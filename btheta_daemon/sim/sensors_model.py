@@ -59,6 +59,17 @@ class IrReading:
 
 
 NOTHING_SEEN = IrReading(0, False)
+# Readings by (signal, detected): a few thousand at most, each built once.
+_READINGS: dict[tuple[int, bool], IrReading] = {}
+
+
+def _reading(reach: float) -> IrReading:
+    """The reading of an obstacle `reach` in front of a sensor (within IR_RANGE)."""
+    key = (ir_signal(reach), reach < IR_BIT_DISTANCE)
+    reading = _READINGS.get(key)
+    if reading is None:
+        reading = _READINGS[key] = IrReading(*key)
+    return reading
 
 
 class IrCaster:
@@ -155,7 +166,7 @@ class IrCaster:
         reach = self.ray(x + rim * dx, y + rim * dy, dx, dy, IR_RANGE)
         if reach >= IR_RANGE:
             return NOTHING_SEEN
-        return IrReading(ir_signal(reach), reach < IR_BIT_DISTANCE)
+        return _reading(reach)
 
     def read_all(self, x: float, y: float, theta: float, angles: tuple[float, ...],
                  rim: float, free: float) -> tuple[IrReading, ...]:
@@ -170,8 +181,7 @@ class IrCaster:
             ray = self.ray
             for dx, dy in self._directions(theta, angles):  # read() for each, inlined
                 reach = ray(x + rim * dx, y + rim * dy, dx, dy, IR_RANGE)
-                readings.append(NOTHING_SEEN if reach >= IR_RANGE else
-                                IrReading(ir_signal(reach), reach < IR_BIT_DISTANCE))
+                readings.append(NOTHING_SEEN if reach >= IR_RANGE else _reading(reach))
             self._last = tuple(readings)
             self._last_pose = pose
         return self._last

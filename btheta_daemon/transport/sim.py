@@ -128,10 +128,13 @@ class SimTransport(Transport):
                 self._buffer.clear()
                 return data
             self._check_link()
-            if self.lockstep:
+            if self.speed is None:  # lockstep
                 self.step()
-                if not self._buffer:
-                    await asyncio.sleep(0)
+                if self._buffer:  # the usual case: the tick sent a stream frame
+                    data = bytes(self._buffer)
+                    self._buffer.clear()
+                    return data
+                await asyncio.sleep(0)
             else:
                 self._data.clear()
                 await self._data.wait()
