@@ -36,6 +36,7 @@ from btheta_daemon.sim.sensors_model import (
     WALL_ANGLE,
     WALL_SIGNAL_DIVISOR,
     IrCaster,
+    IrReading,
     cliff_flags,
 )
 from btheta_daemon.sim.world import WorldMap
@@ -92,6 +93,9 @@ class Body:
         self.battery = Battery(spec.model)
         self.table = new_table()
         self._coarse = 0.0
+        # The light bumper readings last written to the table (read_all hands back the same
+        # tuple while nothing changed: the table already holds them).
+        self._ir_written: tuple[IrReading, ...] | None = None
         self._stuck: str | None = None
         self._set_requested(0, 0, 0, 0)
         self.table[26] = int(self.battery.spec.capacity_mah)
@@ -234,6 +238,9 @@ class Body:
         table = self.table
         if self._c2:
             readings = self._caster.read_all(x, y, theta, LIGHT_BUMP_ANGLES, radius, coarse)
+            if readings is self._ir_written:
+                return  # packets 8, 27 and 45-51 hold these readings already
+            self._ir_written = readings
             bits = 0
             for i, reading in enumerate(readings):
                 bits |= reading.detected << i

@@ -101,6 +101,7 @@ class IrCaster:
         self._res = world.resolution
         self._last_pose: tuple[float, float, float] | None = None
         self._last: tuple[IrReading, ...] = ()
+        self._nothing: tuple[IrReading, ...] = ()  # NOTHING_SEEN for each sensor, one tuple
         self._heading = math.nan  # never equal: the first call works the directions out
         self._angles: tuple[float, ...] = ()
         self._unit: list[tuple[float, float]] = []
@@ -172,9 +173,12 @@ class IrCaster:
                  rim: float, free: float) -> tuple[IrReading, ...]:
         """All IR sensors; free (a lower bound of the centre's clearance) lets the robot
         skip the rays when no obstacle is within range of any sensor, and a robot that has
-        not moved (pushing, stopped) reuses its last readings."""
+        not moved (pushing, stopped) reuses its last readings. Either way the same tuple
+        as last time means the same readings (callers may skip writing them again)."""
         if free >= rim + IR_RANGE:
-            return (NOTHING_SEEN,) * len(angles)
+            if len(self._nothing) != len(angles):
+                self._nothing = (NOTHING_SEEN,) * len(angles)
+            return self._nothing
         pose = (x, y, theta)
         if pose != self._last_pose or len(self._last) != len(angles):
             readings = []
