@@ -19,12 +19,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
-from btheta_daemon.coverage.actions import Bumped
+from btheta_daemon.coverage.boundary_mode import BoundaryMode
 from btheta_daemon.coverage.boustrophedon import boustrophedon
 from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
 from btheta_daemon.coverage.margin_way import margin_way
 from btheta_daemon.coverage.model_m import Cell, ModelM
-from btheta_daemon.coverage.robot import Behaviour, cut_path
+from btheta_daemon.coverage.robot import Behaviour
+from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
 from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
 
@@ -158,25 +159,25 @@ class GapSweep:
         routes = self._loop_routes(here, gap)
         if large:
             way = margin_way(robot.swept, robot.params.radius, robot.m.centre(here), gap.points)
-            routes = [way, *routes] if way is not None else routes
-        for length, route in routes[:LARGE_GAP_TRIES if large else 1]:
-            spent += 2.0 * length
+            routes = [WayIn(*way), *routes] if way is not None else routes
+        for route in routes[:LARGE_GAP_TRIES if large else 1]:
+            spent += 2.0 * route.length
             if spent > self._budget([gap]):
                 break
             robot.stats.gap_visits += 1
             # Reach the patch over swept floor (so free) and drive onto it; come back the
-            # same way.
-            obs = yield from robot.follow(route, "backtracking")
-            if isinstance(obs, Bumped):
-                # Stopped on the way (odometry drifts): back the way it came, and try the
-                # next way in rather than cover from where it stopped.
-                done = cut_path([robot.m.centre(here), *route], obs.travelled)
-                yield from robot.follow([*done[::-1][1:]], "backtracking")
+            # same way. A whole room is worth getting past the bumps of a drifted way (a
+            # small patch is driven onto from where the way stopped).
+            drive = self._tolerant_follow if large else self._plain_follow
+            if not (yield from drive(route)):
+                # Lost on the way: back onto M, and the next way in rather than a cover
+                # from wherever the robot stopped.
+                if (yield from self.planner.recentre(here)) != here:
+                    return
                 continue
             entered = yield from self._enter(gap, large, drive_first=False)
-            back = [*route[::-1][1:], robot.m.centre(here)]
-            self._home.append(partial(self._return_to, route[-1]))
-            self._home.append(partial(robot.follow, back, "backtracking"))
+            self._home.append(partial(self._return_to, route.points[-1]))
+            self._home.append(partial(drive, route.back(robot.m.centre(here))))
             if entered:
                 return
             yield from self._go_home()
@@ -184,6 +185,16 @@ class GapSweep:
             robot.stats.gap_visits += 1
             yield from self._enter(gap, large, drive_first=True)
             self._home.append(partial(self._return_to, robot.m.centre(here)))
+
+    def _plain_follow(self, route: WayIn) -> Behaviour[bool]:
+        """Along the way, stopping where it bumps (True: the robot is near enough)."""
+        yield from self.planner.robot.follow(route.points, "backtracking")
+        return True
+
+    def _tolerant_follow(self, route: WayIn) -> Behaviour[bool]:
+        """Along the way, past its bumps (route_follow.py); True when it got to the end."""
+        return (yield from follow_route(self.planner.robot, route.points, "backtracking",
+                                        route.side))
 
     def _return_to(self, point: tuple[float, float]) -> Behaviour[bool]:
         """Back to point from where the robot is (by where it is, when the line bumps)."""
@@ -216,19 +227,20 @@ class GapSweep:
         rows, cols = swept.indices(gap.points[:, 0], gap.points[:, 1])
         return float(np.mean(swept.grid[rows, cols])) if len(rows) else 1.0
 
-    def _loop_routes(self, here: Cell, gap: Gap) -> list[tuple[float, list[tuple[float, float]]]]:
+    def _loop_routes(self, here: Cell, gap: Gap) -> list[WayIn]:
         """Ways from cell here into the gap along followed boundaries, shortest first (one
         per boundary): from the vertex nearest the cell to the first vertex (either way
-        round) about as near the gap as the path comes, the shorter way, with its length."""
+        round) about as near the gap as the path comes, the shorter way."""
         robot = self.planner.robot
         start = robot.m.centre(here)
         if len(gap.points) == 0:
             return []
-        routes: list[tuple[float, list[tuple[float, float]]]] = []
-        walks = [(points, True) for points, _ in robot.loops]
-        walks += [(points, False) for points in robot.boundary_paths]
+        routes: list[WayIn] = []
+        walks: list[tuple[list[tuple[float, float]], BoundaryMode | None]] = [
+            (points, "ldbm" if mode == "ldbm" else "rdbm") for points, mode in robot.loops]
+        walks += [(points, None) for points in robot.boundary_paths]
         gap_tree = cKDTree(gap.points)
-        for points, cyclic in walks:
+        for points, mode in walks:
             pts = self._array(points)
             to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
             u = int(np.argmin(to_cell))
@@ -240,29 +252,29 @@ class GapSweep:
             # The way in ends at the first vertex, either way round, that is about as close
             # to the patch as the path gets (or within ROUTE_ARRIVE_CELLS of it).
             near = to_gap <= max(float(np.min(to_gap)), ROUTE_ARRIVE_CELLS * robot.m.cell_size)
-            forward = _until(points, near, u, 1, cyclic)
-            backward = _until(points, near, u, -1, cyclic)
-            best: tuple[float, list[tuple[float, float]]] | None = None
-            for way in (forward, backward):
+            best: WayIn | None = None
+            for step in (1, -1):
+                way = _until(points, near, u, step, mode is not None)
                 if not way:
                     continue
                 length = float(sum(math.dist(a, b) for a, b in pairwise([start, *way])))
-                if best is None or length < best[0]:
-                    best = (length, list(way))
+                if best is None or length < best.length:
+                    # Backwards round a loop the obstacle is on the other side.
+                    best = WayIn(length, list(way), mode if step == 1 or mode is None
+                                 else other_side(mode))
             if best is not None:
                 routes.append(best)
         # Only a way in that wanders (much longer than the straight line to its end) can be
         # shortened much; the search over swept floor costs tens of milliseconds.
-        winding = [(length, route) for length, route in routes
-                   if length > DETOUR_RATIO * math.dist(start, route[-1])]
-        longest = max((length for length, _ in winding), default=0.0)
+        longest = max((r.length for r in routes
+                       if r.length > DETOUR_RATIO * math.dist(start, r.points[-1])), default=0.0)
         if longest > 0.0:
             # Onto each route over floor already swept, as late as pays off (a way over
             # the mask longer than the longest route cannot pay off: search no further).
             mask = strict_mask(robot.swept, robot.params.radius, start, longest)
             found = reach(robot.swept, mask, start)
-            routes = [shortcut(found, start, route) for _, route in routes]
-        routes.sort(key=lambda item: item[0])
+            routes = [WayIn(*shortcut(found, start, r.points), r.side) for r in routes]
+        routes.sort(key=lambda r: r.length)
         return routes
 
     def _cover_on_new_grid(self) -> Behaviour[None]:

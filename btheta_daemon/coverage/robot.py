@@ -128,7 +128,7 @@ class Robot:
         path = [(before.x, before.y), *(points or [])]
         if isinstance(obs, Bumped):
             length = obs.travelled
-            path = cut_path(path, length)
+            path = _cut(path, length)
         else:
             length = sum(math.dist(a, b) for a, b in pairwise(path)) if points else \
                 before.distance_to(obs.pose)
@@ -198,7 +198,7 @@ class Robot:
         return obs
 
 
-def cut_path(path: list[tuple[float, float]], length: float) -> list[tuple[float, float]]:
+def _cut(path: list[tuple[float, float]], length: float) -> list[tuple[float, float]]:
     """The polyline's first `length` metres (its first point alone when length is 0)."""
     out = [path[0]]
     left = length
