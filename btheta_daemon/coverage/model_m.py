@@ -10,7 +10,7 @@ found by the sensors, or a covered cell, found in memory).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Container, Iterator
 
 Cell = tuple[int, int]
 
@@ -110,6 +110,13 @@ class ModelM:
         """The eight neighbours s1..s8 of eq. 6 (E, NE, N, NW, W, SW, S, SE) with names."""
         for name in DIRECTION_NAMES:
             yield name, step(cell, name)
+
+    @property
+    def passable(self) -> Container[Cell]:
+        """M as the passable set of the backtracking search (eq. 11): the covered set
+        itself when no cell was swept before the grid (a set's membership test is the
+        search's inner loop), else the model."""
+        return self.covered if self._prior is None else self
 
     def __contains__(self, cell: object) -> bool:
         """M as the passable set of the backtracking search (eq. 11)."""

@@ -167,11 +167,13 @@ class BThetaPlanner:
             return None
         stats.searches += 1
         search = single_goal_searches if self.params.algorithm == "ba" else theta_star
+        passable = m.passable
         try:
-            result = search(m, start, goals, cell_size=m.cell_size)
+            result = search(passable, start, goals, cell_size=m.cell_size)
         except NoPathError:
             try:
-                result = search(m, start, goals, cell_size=m.cell_size, corner_cutting=True)
+                result = search(passable, start, goals, cell_size=m.cell_size,
+                                corner_cutting=True)
             except NoPathError:
                 self._unreachable.update(goals)
                 return None
@@ -182,8 +184,8 @@ class BThetaPlanner:
                 single = result
             else:
                 try:
-                    single = single_goal_searches(m, start, goals, cell_size=m.cell_size,
-                                                  corner_cutting=True)
+                    single = single_goal_searches(passable, start, goals,
+                                                  cell_size=m.cell_size, corner_cutting=True)
                 except NoPathError:
                     single = result
             stats.single_goal_expansions += single.expansions
