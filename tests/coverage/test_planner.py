@@ -143,8 +143,13 @@ WEDGE_BOXES = [(2.0, 1.1875, 2.5, 1.6875), (2.0, 0.5, 2.5, 1.0)]
 WEDGE_DISCS = [(0.5, 1.5625, 0.1875), (1.0, 1.0, 0.125)]
 
 
-# Derandomized: a random draw found a room covered only 94 % (a planner defect, open) and
-# CI must not pass or fail by luck; the same six rooms are drawn on every run.
+# Derandomized: CI must not pass or fail by luck, and random draws still find rooms below
+# the bound. Of some 780 draws in session 4 (hypothesis seeds 1-14, after the wedge fix)
+# one room came out at 97.35 % strict: room(2.0, 2.0, boxes=[(0.9954, 1.1286, 1.4954,
+# 1.3499), (0.4, 1.1, 0.45, 1.15)], discs=[(0.5226, 0.4046, 0.21), (1.2484, 0.4, 0.1648)]),
+# start (1.60097, 0.2), seed 2: a 78-cell patch behind the small box, too small for the
+# gap sweep's cover of a large patch, gets one straight drive from its anchor cell, which
+# bumps the box (gap_sweep.py). The same six rooms are drawn on every run.
 @settings(max_examples=6, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(workspaces(), st.integers(0, 2**16))
