@@ -63,6 +63,14 @@ class UartTx:
 
         lossless: the firmware waits for the line instead (boot messages after Reset).
         """
+        size = len(data)
+        if not self._fifo and 0 < size <= min(int(self._credit), self._buffer_bytes):
+            # The usual stream frame: nothing queued, and it all fits the line's credit:
+            # straight onto the wire, as queueing and pumping it would put it.
+            self._credit -= size
+            chunk = bytes(data)
+            self._wire += self._on_wire(chunk) if self._on_wire is not None else chunk
+            return
         room = self._buffer_bytes - len(self._fifo)
         if len(data) > room and not lossless:
             self.overflowed += len(data) - max(room, 0)

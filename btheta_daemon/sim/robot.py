@@ -87,6 +87,8 @@ class SimRobot:
         self._uart = UartTx(self.spec.baud, TICK, self._link_faults.apply)
         self._decoder = CommandDecoder(model)
         self._decoded: dict[bytes, tuple[Command, ...]] = {}
+        # Drive Direct's wheel targets by (right, left) mm/s, as _decoded keeps commands.
+        self._direct: dict[tuple[int, int], WheelPair] = {}
         self.body = Body(world, self._clearance, self.spec, self.faults, self._rng, pose)
         self._time = 0.0
         self._ticks = 0  # standard 15 ms ticks run
@@ -304,8 +306,13 @@ class SimRobot:
 
     def _drive_direct(self, command: Command) -> None:
         assert isinstance(command, oc.DriveDirect)
-        self.body.command(wheels_from_direct(command.right, command.left),
-                          direct=(command.right, command.left))
+        key = (command.right, command.left)
+        target = self._direct.get(key)
+        if target is None:
+            if len(self._direct) >= DECODED_LIMIT:
+                self._direct.clear()
+            target = self._direct[key] = wheels_from_direct(*key)
+        self.body.command(target, direct=key)
 
     def _drive_pwm(self, command: Command) -> None:
         assert isinstance(command, oc.DrivePwm)
