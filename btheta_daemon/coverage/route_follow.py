@@ -24,8 +24,10 @@ from btheta_daemon.coverage.robot import Behaviour, Robot
 
 Point = tuple[float, float]
 
-# Bumps on one way the follower takes over from before the way is given up.
-TAKEOVERS = 4
+# Takeovers in a row that get the robot less than PROGRESS_DIAMETERS further along the
+# way before it is given up (a long way may bump many times, each a little further on).
+STALLED_TAKEOVERS = 3
+PROGRESS_DIAMETERS = 0.5
 # The follower drives this many diameters along the obstacle before it hands back: past
 # the spot that bumped (a door jamb, a table leg) but not yet off where the way goes.
 HANDBACK_DIAMETERS = 1.0
@@ -59,14 +61,16 @@ def other_side(mode: BoundaryMode) -> BoundaryMode:
 def follow_route(robot: Robot, route: list[Point], kind: MotionKind,
                  side: BoundaryMode | None = None) -> Behaviour[bool]:
     """Drive along route (from where the robot is); past each bump with the boundary
-    follower, keeping the obstacle on `side` (the side it was on when the route was
-    followed, when known; else the side that bumped). True when the robot reached the
-    route's end."""
+    follower, keeping the obstacle on the side that bumped (on a head-on bump: `side`,
+    the side it was on when the route was followed, when known). True when the robot
+    reached the route's end."""
     if not route:
         return True
+    whole = _arc(route)
     at = 0
-    mode: BoundaryMode | None = side
-    for _ in range(TAKEOVERS + 1):
+    mode: BoundaryMode | None = None
+    stalls = 0
+    while stalls <= STALLED_TAKEOVERS:
         start = robot.xy
         rest = route[at:]
         obs = yield from robot.follow(rest, kind)
@@ -74,15 +78,18 @@ def follow_route(robot: Robot, route: list[Point], kind: MotionKind,
             return True
         arc = _arc([start, *rest])
         bump = float(min(obs.travelled, arc[-1]))
-        if mode is None or side is None:
-            # Known: the side it was followed with; else a side bump's own side, and a
-            # head-on bump keeps the side the last one went round with.
-            mode = _mode(obs, [start, *rest], arc, bump, robot.params.diameter, mode)
+        # A side bump says which side the obstacle is on; a head-on one keeps the side
+        # the way was followed with, else the side the last takeover went round with.
+        mode = _mode(obs, [start, *rest], arc, bump, robot.params.diameter,
+                     side if side is not None else mode)
         rejoin = yield from _past(robot, obs, [start, *rest], arc, bump, mode)
         if rejoin is None:
             return False
         # rejoin indexes [start, *rest]: the route's point at + rejoin - 1.
-        at += max(rejoin - 1, 0)
+        ahead = at + max(rejoin - 1, 0)
+        gained = whole[ahead] - whole[at]
+        stalls = 0 if gained >= PROGRESS_DIAMETERS * robot.params.diameter else stalls + 1
+        at = ahead
     return False
 
 
