@@ -31,12 +31,11 @@ MAXIMA: dict[int, int] = {9: 1, 10: 1, 11: 1, 12: 1, 14: 0x1F, 21: 5, 35: 4, 45:
                           58: 3}
 BUMPS_MAX = {"create2": 0x0F, "create1": 0x1F}
 # Packet 7 bump bits (0, 1) and wheel drop bits (2, 3, 4), packet 14 wheel overcurrent
-# bits (3, 4), cliffs.
+# bits (3, 4); the cliffs are packets 9-12 (_hazards reads them one by one).
 _BUMP_BITS = 0x03
 _DROP_BITS = 0x1C
 _OVERCURRENT_BITS = 0x18
 _OC_RIGHT, _OC_LEFT = 0x08, 0x10
-_CLIFFS = (9, 10, 11, 12)
 # Encoder counts per frame at the OI's 500 mm/s limit over 15 ms, doubled for jitter.
 MAX_COUNTS_PER_FRAME = 2 * 500 * FRAME_PERIOD * COUNTS_PER_MM
 # Create 1: distance (19) mm and angle (20) degrees per frame at 500 mm/s, doubled.
