@@ -19,13 +19,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
+from btheta_daemon.coverage.actions import Bumped
 from btheta_daemon.coverage.boundary_mode import BoundaryMode
 from btheta_daemon.coverage.boustrophedon import boustrophedon
 from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
 from btheta_daemon.coverage.margin_way import margin_way
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
-from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side
+from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
 from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
 
@@ -166,18 +167,25 @@ class GapSweep:
                 break
             robot.stats.gap_visits += 1
             # Reach the patch over swept floor (so free) and drive onto it; come back the
-            # same way. A whole room is worth getting past the bumps of a drifted way (a
-            # small patch is driven onto from where the way stopped).
-            drive = self._tolerant_follow if large else self._plain_follow
-            if not (yield from drive(route)):
-                # Lost on the way: back onto M, and the next way in rather than a cover
-                # from wherever the robot stopped.
-                if (yield from self.planner.recentre(here)) != here:
-                    return
-                continue
+            # same way. Where the way bumps (odometry drifts), the patch may lie at hand
+            # (paper-300-02: the whole south of the map is covered from there); where it
+            # does not (two-rooms: a door jamb, the room beyond), a whole room is worth
+            # getting past the bump (route_follow.py) and trying again from further on.
+            start = robot.xy
+            obs = yield from robot.follow(route.points, "backtracking")
+            arrived = not isinstance(obs, Bumped)
             entered = yield from self._enter(gap, large, drive_first=False)
-            self._home.append(partial(self._return_to, route.points[-1]))
-            self._home.append(partial(drive, route.back(robot.m.centre(here))))
+            if large and not entered and isinstance(obs, Bumped):
+                rest = rest_after(start, route.points, obs.travelled)
+                arrived = yield from follow_route(robot, rest, "backtracking", route.side)
+                entered = yield from self._enter(gap, large, drive_first=False)
+            drive = self._tolerant_follow if large else self._plain_follow
+            if arrived:
+                self._home.append(partial(self._return_to, route.points[-1]))
+                self._home.append(partial(drive, route.back(robot.m.centre(here))))
+            else:
+                # Lost on the way: back onto M along the trail it left.
+                self._home.append(partial(self._recentre_on, here))
             if entered:
                 return
             yield from self._go_home()
@@ -195,6 +203,9 @@ class GapSweep:
         """Along the way, past its bumps (route_follow.py); True when it got to the end."""
         return (yield from follow_route(self.planner.robot, route.points, "backtracking",
                                         route.side))
+
+    def _recentre_on(self, here: Cell) -> Behaviour[None]:
+        yield from self.planner.recentre(here)
 
     def _return_to(self, point: tuple[float, float]) -> Behaviour[bool]:
         """Back to point from where the robot is (by where it is, when the line bumps)."""

@@ -34,6 +34,8 @@ HANDBACK_DIAMETERS = 1.0
 # The stretch of way past the bump (diameters) whose points the robot may rejoin at: a way
 # can pass the same place twice (round a room), and only the next pass is meant.
 WINDOW_DIAMETERS = 4.0
+# A robot the follower leaves this many diameters from the way's end has arrived.
+ARRIVED_DIAMETERS = 1.0
 # The point on the way ahead that decides which way round a head-on bump is followed.
 AHEAD_DIAMETERS = 1.0
 
@@ -83,6 +85,10 @@ def follow_route(robot: Robot, route: list[Point], kind: MotionKind,
         mode = _mode(obs, [start, *rest], arc, bump, robot.params.diameter,
                      side if side is not None else mode)
         rejoin = yield from _past(robot, obs, [start, *rest], arc, bump, mode)
+        if math.dist(robot.xy, route[-1]) <= ARRIVED_DIAMETERS * robot.params.diameter:
+            # Close to its end is as good: the end may lie where drifted odometry has a
+            # wall now, and whatever comes next starts from where the robot is.
+            return True
         if rejoin is None:
             return False
         # rejoin indexes [start, *rest]: the route's point at + rejoin - 1.
@@ -91,6 +97,13 @@ def follow_route(robot: Robot, route: list[Point], kind: MotionKind,
         stalls = 0 if gained >= PROGRESS_DIAMETERS * robot.params.diameter else stalls + 1
         at = ahead
     return False
+
+
+def rest_after(start: Point, route: list[Point], travelled: float) -> list[Point]:
+    """The route's points beyond `travelled` metres along it from start."""
+    arc = _arc([start, *route])
+    after = int(np.searchsorted(arc, travelled, side="right")) - 1
+    return route[min(max(after, 0), len(route) - 1):]
 
 
 def _past(robot: Robot, bump: Bumped, way: list[Point], arc: np.ndarray, at: float,

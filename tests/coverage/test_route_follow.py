@@ -11,7 +11,7 @@ from btheta_daemon.coverage.actions import Bumped, Observation
 from btheta_daemon.coverage.boundary_mode import BoundaryMode
 from btheta_daemon.coverage.params import PlannerParams
 from btheta_daemon.coverage.robot import Behaviour, Robot
-from btheta_daemon.coverage.route_follow import follow_route
+from btheta_daemon.coverage.route_follow import follow_route, rest_after
 from btheta_daemon.pose import Pose
 from btheta_daemon.sim.executor import IdealExecutor
 from tests.coverage.worlds import RADIUS, room
@@ -59,3 +59,10 @@ def test_the_way_gets_past_the_bump_to_its_end(side: BoundaryMode | None) -> Non
     assert math.dist(robot.xy, DRIFTED[-1]) < 1e-6
     # The true position is past the wall.
     assert executor.pose.x > 2.1 + RADIUS + 0.5
+
+
+def test_the_rest_of_a_way_starts_at_the_point_after_the_distance_driven() -> None:
+    route = [(1.0, 0.0), (2.0, 0.0), (3.0, 0.0)]
+    assert rest_after((0.0, 0.0), route, 0.0) == route
+    assert rest_after((0.0, 0.0), route, 1.5) == [(2.0, 0.0), (3.0, 0.0)]
+    assert rest_after((0.0, 0.0), route, 10.0) == [(3.0, 0.0)]
