@@ -78,6 +78,8 @@ def follow_route(robot: Robot, route: list[Point], kind: MotionKind,
         obs = yield from robot.follow(rest, kind)
         if not isinstance(obs, Bumped):
             return True
+        if robot.params.algorithm == "ba":
+            return False  # BA* has no boundary mode to take over with
         arc = _arc([start, *rest])
         bump = float(min(obs.travelled, arc[-1]))
         # A side bump says which side the obstacle is on; a head-on one keeps the side
