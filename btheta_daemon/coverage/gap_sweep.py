@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from functools import partial
-from itertools import pairwise
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -28,7 +27,7 @@ from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
-from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
+from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
 
 if TYPE_CHECKING:
     from btheta_daemon.coverage.planner import BThetaPlanner
@@ -247,8 +246,7 @@ class GapSweep:
         if len(gap.points) == 0:
             return []
         routes: list[WayIn] = []
-        walks: list[tuple[list[tuple[float, float]], BoundaryMode | None]] = [
-            (points, "ldbm" if mode == "ldbm" else "rdbm") for points, mode in robot.loops]
+        walks: list[tuple[list[tuple[float, float]], BoundaryMode | None]] = [*robot.loops]
         walks += [(points, None) for points in robot.boundary_paths]
         gap_tree = cKDTree(gap.points)
         for points, mode in walks:
@@ -268,7 +266,7 @@ class GapSweep:
                 way = _until(points, near, u, step, mode is not None)
                 if not way:
                     continue
-                length = float(sum(math.dist(a, b) for a, b in pairwise([start, *way])))
+                length = way_length(start, way)
                 if best is None or length < best.length:
                     # Backwards round a loop the obstacle is on the other side.
                     best = WayIn(length, list(way), mode if step == 1 or mode is None

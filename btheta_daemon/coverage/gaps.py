@@ -10,6 +10,7 @@ these patches without any sensor it lacks, and drive its centre onto each.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,7 +45,7 @@ SideCache = dict[tuple[int, tuple[int, ...], float, float], tuple[int, int, Bool
 Box = tuple[int, int, int, int]
 
 
-def _sides(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
+def _sides(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
            cache: SideCache | None) -> list[tuple[int, int, BoolGrid, bool]]:
     out = []
     for points, mode in loops:
@@ -83,7 +84,7 @@ def _side_mask(sides: list[tuple[int, int, BoolGrid, bool]], box: Box) -> BoolGr
     return mask
 
 
-def obstacle_side(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
+def obstacle_side(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
                   cache: SideCache | None = None) -> BoolGrid:
     """Raster cells on the obstacle side of some closed loop.
 
@@ -114,7 +115,7 @@ def _search_box(grid: BoolGrid, sides: list[tuple[int, int, BoolGrid, bool]]) ->
             max(int(first[1]), 0), min(int(end[1]), grid.shape[1]))
 
 
-def find_gaps(swept: SweptMap, loops: list[tuple[list[tuple[float, float]], str]],
+def find_gaps(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
               min_cells: int = 1, cache: SideCache | None = None) -> list[Gap]:
     """The unswept patches on the free side of every loop, largest first.
 

@@ -12,14 +12,13 @@ margin it gives up goes through the middle of the doorway instead.
 from __future__ import annotations
 
 import math
-from itertools import pairwise
 
 import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
 
 from btheta_daemon.coverage.swept import SweptMap
-from btheta_daemon.coverage.swept_route import search_mask
+from btheta_daemon.coverage.swept_route import pull_tight, search_mask, trace_back, way_length
 
 Point = tuple[float, float]
 
@@ -70,17 +69,12 @@ def margin_way(swept: SweptMap, radius: float, start: Point,
     goals = goals[np.isfinite(dist[goals])]
     if goals.size == 0:
         return None
-    at = int(goals[np.argmin(dist[goals])])
-    cells: list[tuple[int, int]] = []
-    home = int(index[origin])
-    while at != home and at >= 0:
-        cells.append((int(rows[at]), int(cols[at])))
-        at = int(pred[at])
-    points = [start, *(box.centre(a, b) for a, b in cells[::-1])]
+    cells = trace_back(rows, cols, pred, int(index[origin]), int(goals[np.argmin(dist[goals])]))
+    points = [start, *(box.centre(a, b) for a, b in cells)]
     way = _pull_tight(box, room, points)[1:]
     if not way:
         return None
-    return sum(math.dist(a, b) for a, b in pairwise([start, *way])), way
+    return way_length(start, way), way
 
 
 class _Box:
@@ -108,26 +102,11 @@ class _Box:
 
 def _pull_tight(box: _Box, room: npt.NDArray[np.float64], points: list[Point]) -> list[Point]:
     """Drop the points a straight line can skip without coming closer to anything than
-    the way it replaces: from each kept point, the furthest one a doubling then halving
-    search finds in sight."""
+    the way it replaces."""
     here = [_room_at(box, room, p) for p in points]
-    out = [points[0]]
-    i = 0
-    n = len(points)
-    while i < n - 1:
-        j = i + 1
-        step = 1
-        while step:
-            k = j + step
-            if k < n and _sight(box, room, (points[i], here[i]), (points[k], here[k]),
-                                min(here[i + 1:k], default=math.inf)):
-                j = k
-                step *= 2
-            else:
-                step //= 2
-        out.append(points[j])
-        i = j
-    return out
+    return pull_tight(points, lambda i, k: _sight(
+        box, room, (points[i], here[i]), (points[k], here[k]),
+        min(here[i + 1:k], default=math.inf)))
 
 
 def _room_at(box: _Box, room: npt.NDArray[np.float64], point: Point) -> float:

@@ -24,6 +24,7 @@ from btheta_daemon.coverage.actions import (
     Rotate,
 )
 from btheta_daemon.coverage.boundary_loop import point_segment_distance
+from btheta_daemon.coverage.boundary_mode import BoundaryMode
 from btheta_daemon.coverage.model_b import ModelB
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.params import PlannerParams, StatsAccumulator
@@ -70,7 +71,7 @@ class Robot:
         # Positions driven through since the robot last stood on a cell centre of M.
         self.trail: list[tuple[float, float]] = [(0.0, 0.0)]
         # Closed boundary loops: the centre path and the mode it was followed in.
-        self.loops: list[tuple[list[tuple[float, float]], str]] = []
+        self.loops: list[tuple[list[tuple[float, float]], BoundaryMode]] = []
         # Every boundary follow's whole centre path from its switch point (swept free, so
         # a way the robot can drive again in either direction).
         self.boundary_paths: list[list[tuple[float, float]]] = []

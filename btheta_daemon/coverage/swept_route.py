@@ -13,6 +13,7 @@ vertices are trusted in the passage (a raster path there would have no margin le
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import pairwise
 
@@ -125,13 +126,9 @@ def shortcut(found: Reach | None, start: Point, route: list[Point]
     if best is None or best[0] >= plain:
         return plain, route
     length, join, at = best
-    origin = int(index[sr, sc])
-    cells = []
-    while at != origin and at >= 0:
-        cells.append((int(r[at]), int(c[at])))
-        at = int(pred[at])
-    points = [start, *(swept.centre(a, b) for a, b in cells[::-1])]
-    way = _pull_tight(swept, mask, points)[1:]
+    cells = trace_back(r, c, pred, int(index[sr, sc]), at)
+    points = [start, *(swept.centre(a, b) for a, b in cells)]
+    way = pull_tight(points, lambda i, k: _sight(swept, mask, points[i], points[k]))[1:]
     return length, [*way, *route[join:]]
 
 
@@ -142,7 +139,7 @@ def way_back(swept: SweptMap, radius: float, here: Point, route: list[Point]) ->
     often in contact with a wall, where no raster cell has room to spare)."""
     if len(route) < 2:
         return route
-    mask = strict_mask(swept, radius, here, _length(here, route))
+    mask = strict_mask(swept, radius, here, way_length(here, route))
     rows, cols = mask.shape
     width = 2 * JOIN_CELLS + 1
     beside = ndimage.binary_dilation(mask, structure=np.ones((width, width), dtype=bool))
@@ -158,13 +155,14 @@ def way_back(swept: SweptMap, radius: float, here: Point, route: list[Point]) ->
         leave = swept.centre(*min(cells, key=lambda rc: math.dist(swept.centre(*rc), (x, y))))
         rest = route[i + 1:]
         length, tail = shortcut(reach(swept, mask, leave), leave, rest)
-        if length >= _length(route[i], rest) - 1e-9:
+        if length >= way_length(route[i], rest) - 1e-9:
             return route
         return [*route[:i + 1], leave, *tail]
     return route
 
 
-def _length(start: Point, route: list[Point]) -> float:
+def way_length(start: Point, route: list[Point]) -> float:
+    """Length (metres) of the polyline from start through route."""
     return sum(math.dist(a, b) for a, b in pairwise([start, *route]))
 
 
@@ -201,10 +199,21 @@ def search_mask(mask: BoolGrid, start: tuple[int, int], factor: np.ndarray | Non
     return index, r, c, dist, pred
 
 
-def _pull_tight(swept: SweptMap, mask: BoolGrid, points: list[Point]) -> list[Point]:
-    """Drop the points a straight line over mask can skip: from each kept point, the
-    furthest one a doubling then halving search finds in sight (every kept segment is
-    checked, so the way stays on the mask)."""
+def trace_back(rows: np.ndarray, cols: np.ndarray, pred: np.ndarray, origin: int, at: int
+               ) -> list[tuple[int, int]]:
+    """The (row, column) cells of search_mask's shortest path from origin to node at,
+    origin left out, in order from origin."""
+    cells = []
+    while at != origin and at >= 0:
+        cells.append((int(rows[at]), int(cols[at])))
+        at = int(pred[at])
+    return cells[::-1]
+
+
+def pull_tight(points: list[Point], visible: Callable[[int, int], bool]) -> list[Point]:
+    """Drop the points a straight line can skip: from each kept point i, the furthest k
+    with visible(i, k) that a doubling then halving search finds (every kept segment is
+    checked, so the way keeps to what visible allows)."""
     out = [points[0]]
     i = 0
     n = len(points)
@@ -212,7 +221,7 @@ def _pull_tight(swept: SweptMap, mask: BoolGrid, points: list[Point]) -> list[Po
         j = i + 1
         step = 1
         while step:
-            if j + step < n and _sight(swept, mask, points[i], points[j + step]):
+            if j + step < n and visible(i, j + step):
                 j += step
                 step *= 2
             else:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import lru_cache
 
 from btheta_daemon.coverage.actions import (
     Action,
@@ -39,6 +40,7 @@ from btheta_daemon.daemon.primitives import (
     Straight,
     TurnTo,
     WheelCommand,
+    wheel_command,
 )
 from btheta_daemon.pose import Pose, wrap_angle
 
@@ -97,19 +99,14 @@ class MotionStep:
     turn_scale: float | None = None
 
 
-# The steps that only carry a command, by its speeds (built once: most frames are one).
-_COMMAND_STEPS: dict[tuple[int, int], MotionStep] = {}
-_COMMAND_STEPS_LIMIT = 1 << 16
-
-
 def _command_step(command: WheelCommand) -> MotionStep:
-    key = (command.right, command.left)
-    step = _COMMAND_STEPS.get(key)
-    if step is None:
-        if len(_COMMAND_STEPS) >= _COMMAND_STEPS_LIMIT:
-            _COMMAND_STEPS.clear()
-        step = _COMMAND_STEPS[key] = MotionStep(command)
-    return step
+    """The step that only carries this command (most frames are one)."""
+    return _step_of(command.right, command.left)
+
+
+@lru_cache(maxsize=1 << 16)
+def _step_of(right: int, left: int) -> MotionStep:
+    return MotionStep(wheel_command(right, left))
 
 
 @dataclass(frozen=True, slots=True)

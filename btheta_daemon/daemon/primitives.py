@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
 
 from btheta_daemon.pose import Pose, wrap_angle
@@ -81,10 +82,12 @@ class MotionParams:
     calibration_turn_speed: float = 0.05
 
 
-# The commands to_wheels has built, by speeds: a run drives a few thousand distinct pairs,
-# and a frozen dataclass with its range check costs more to build than to look up.
-_COMMANDS: dict[tuple[int, int], WheelCommand] = {}
-_COMMANDS_LIMIT = 1 << 16
+@lru_cache(maxsize=1 << 16)
+def wheel_command(right: int, left: int) -> WheelCommand:
+    """The command for these wheel speeds, built once: a run drives a few thousand
+    distinct pairs, and a frozen dataclass with its range check costs more to build than
+    to look up."""
+    return WheelCommand(right, left)
 
 
 def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:
@@ -95,13 +98,7 @@ def to_wheels(v: float, omega: float, wheel_base: float) -> WheelCommand:
     if abs(right) > MAX_WHEEL_MM_S or abs(left) > MAX_WHEEL_MM_S:
         scale = max(abs(right), abs(left)) / MAX_WHEEL_MM_S
         right, left = round(right / scale), round(left / scale)
-    key = (right, left)
-    command = _COMMANDS.get(key)
-    if command is None:
-        if len(_COMMANDS) >= _COMMANDS_LIMIT:
-            _COMMANDS.clear()
-        command = _COMMANDS[key] = WheelCommand(right, left)
-    return command
+    return wheel_command(right, left)
 
 
 class Primitive(Protocol):
