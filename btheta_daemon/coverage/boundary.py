@@ -157,9 +157,13 @@ class BoundaryFollower:
         self.loop = LoopWatch(self.start, self.step, self.path)
         # Where the follower was wedged and backed out from.
         self._wedges: list[tuple[float, float]] = []
+        # Once the loop closed: the way back along the path to the switch point (empty
+        # when the loop closed there), which the disc swept free.
+        self.home: list[tuple[float, float]] = []
 
     def run(self) -> Behaviour[bool]:
-        """Follow until the loop closes (True) or the boundary is lost (False)."""
+        """Follow until the loop closes (True; the way back to the switch point is then
+        `home`) or the boundary is lost (False)."""
         robot = self.robot
         robot.b.add(*self.start)
         while True:
@@ -176,9 +180,8 @@ class BoundaryFollower:
                 cycle = self.path[first:]
                 if loop_is_consistent(robot, cycle, self.mode):
                     robot.loops.append((cycle, self.mode))
-                if first > 0:
-                    # Back to the switch point the way it came (the disc swept it free).
-                    yield from robot.follow(self.path[first::-1], "boundary")
+                # The caller drives it back to the switch point the way it came.
+                self.home = self.path[first::-1] if first > 0 else []
                 return True
             if self.travelled > self.limit:
                 return False

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from btheta_daemon.coverage.boundary import BoundaryFollower
 from btheta_daemon.coverage.robot import Behaviour, Robot
+from btheta_daemon.coverage.route_follow import follow_route, other_side
 from btheta_daemon.coverage.swept_route import way_back
 from btheta_daemon.pose import wrap_angle
 
@@ -104,8 +105,19 @@ def follow_boundary(robot: Robot, follower: BoundaryFollower, memory: BoundaryMe
                     back = back[1:]
                 # Over floor swept since, where it shortens the way back.
                 back = way_back(robot.swept, robot.params.radius, (x, y), back)
-                yield from robot.follow(back, "boundary")
+                yield from go_back(robot, follower, back)
                 return None
     except StopIteration as stop:
         closed: bool = stop.value
-        return closed
+    if closed:
+        yield from go_back(robot, follower, follower.home)
+    return closed
+
+
+def go_back(robot: Robot, follower: BoundaryFollower, way: list[tuple[float, float]]
+            ) -> Behaviour[bool]:
+    """Back along the follow's own path (reversed: the obstacle on the other side), past
+    any bump: the path is where the disc went, but odometry drifts and a passage the
+    follower squeezed through one way can pin the robot driven straight back through it.
+    True when the robot got to the way's end."""
+    return (yield from follow_route(robot, way, "boundary", other_side(follower.mode)))

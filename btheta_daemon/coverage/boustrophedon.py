@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 from btheta_daemon.coverage.actions import Bumped, MotionKind
 from btheta_daemon.coverage.boundary import BoundaryFollower, choose_mode
-from btheta_daemon.coverage.boundary_run import BoundaryMemory, follow_boundary
+from btheta_daemon.coverage.boundary_run import BoundaryMemory, follow_boundary, go_back
 from btheta_daemon.coverage.model_m import Cell, ModelM, step
 from btheta_daemon.coverage.robot import Behaviour, Robot
 from btheta_daemon.coverage.swept_route import way_back
@@ -117,7 +117,7 @@ class Mover:
             # Lost or stuck: the way back is the way it came, which the disc swept free.
             robot.stats.boundary_aborts += 1
             back = way_back(robot.swept, robot.params.radius, robot.xy, follower.path[::-1])
-            yield from robot.follow(back, "boundary")
+            yield from go_back(robot, follower, back)
         if self.on_boundary_done is not None:
             self.on_boundary_done()
 

@@ -24,6 +24,13 @@ BUMPER_HALF_ARC = math.radians(85.0)
 BUMP_BOTH_ARC = math.radians(15.0)
 # How far from touching an obstacle still counts as pressing the bumper: its travel, m.
 BUMPER_TRAVEL = 0.0005
+# A disc touching obstacles whose directions from its centre are at least this far apart
+# (a passage exactly as wide as the robot, within the bumper's travel) is jammed: pressed
+# between the two it cannot slide along either. The ideal executor never slides and the
+# judge finds no valid centre in such a passage, so for both it is closed; without the jam
+# the simulated disc crept through one (paper-400-02's 30 cm between the ellipse and the
+# west wall) a slide of a centimetre per drive and was pinned in it.
+JAM_ANGLE = math.radians(160.0)
 # Clearance kept below exact contact is at most this, m (the geometry is exact to 1e-6;
 # this keeps floating-point rounding from ever putting the disc inside a square).
 _CONTACT_SLACK = 1e-9
@@ -128,8 +135,10 @@ def move_disc(nearest: Nearest, x: float, y: float, nx: float, ny: float,
     ex, ey, blocked = _advance(nearest, x, y, ux, uy, length, radius)
     if not blocked:
         return Move(ex, ey, False)
+    if jammed(nearest, ex, ey, radius):
+        return Move(ex, ey, True)
     rest = length - math.hypot(ex - x, ey - y)
-    cx, cy = nearest.direction(ex, ey)
+    cx, cy = _blocking(nearest, ex, ey, ux, uy, radius)
     into = ux * cx + uy * cy
     tx, ty = (ux - into * cx) * rest, (uy - into * cy) * rest
     slide = math.hypot(tx, ty)
@@ -137,6 +146,38 @@ def move_disc(nearest: Nearest, x: float, y: float, nx: float, ny: float,
         return Move(ex, ey, True)
     sx, sy, _ = _advance(nearest, ex, ey, tx / slide, ty / slide, slide, radius)
     return Move(sx, sy, True, (ex, ey) if (sx, sy) != (ex, ey) else None)
+
+
+def _blocking(nearest: Nearest, x: float, y: float, ux: float, uy: float,
+              radius: float) -> tuple[float, float]:
+    """Unit direction to the touching obstacle the move along (ux, uy) pushes into most.
+
+    Not simply the nearest one: in a concave corner two squares touch the disc at exactly
+    the same distance, and sliding off the one the move leaves would not move the disc at
+    all (paper-300-08: pinned under a sloping edge, the wheels turning, no bumper pressed)."""
+    best, best_dot = nearest.direction(x, y), -math.inf
+    for qx, qy in nearest.contacts(x, y, radius + BUMPER_TRAVEL):
+        dx, dy = qx - x, qy - y
+        norm = math.hypot(dx, dy)
+        if norm > 0.0 and (dx * ux + dy * uy) / norm > best_dot:
+            best, best_dot = (dx / norm, dy / norm), (dx * ux + dy * uy) / norm
+    return best
+
+
+def jammed(nearest: Nearest, x: float, y: float, radius: float) -> bool:
+    """Whether the disc at (x, y) touches obstacles on opposite sides (JAM_ANGLE)."""
+    contacts = nearest.contacts(x, y, radius + BUMPER_TRAVEL)
+    if len(contacts) < 2:
+        return False
+    limit = math.cos(JAM_ANGLE)
+    units = []
+    for qx, qy in contacts:
+        dx, dy = qx - x, qy - y
+        norm = math.hypot(dx, dy)
+        if norm > 0.0:
+            units.append((dx / norm, dy / norm))
+    return any(ax * bx + ay * by <= limit
+               for k, (ax, ay) in enumerate(units) for bx, by in units[k + 1:])
 
 
 def bump_bits(nearest: Nearest, x: float, y: float, theta: float,

@@ -11,11 +11,13 @@ from btheta_daemon.coverage.boundary_run import (
     KNOWN_RUN_DIAMETERS,
     BoundaryMemory,
     follow_boundary,
+    go_back,
 )
 from btheta_daemon.coverage.params import PlannerParams
 from btheta_daemon.coverage.robot import Robot
 from btheta_daemon.pose import Pose
 from btheta_daemon.sim.executor import IdealExecutor
+from tests.coverage.test_route_follow import DRIFTED, START, WORLD
 from tests.coverage.worlds import RADIUS, room
 
 PARAMS = PlannerParams(diameter=2 * RADIUS)
@@ -78,3 +80,24 @@ def test_beyond_is_the_obstacle_side_of_a_followed_path_nearby() -> None:
     assert not memory.beyond(0.45, 0.2)
     assert not memory.beyond(0.45, -1.0)
     assert not memory.beyond(3.0, -0.2)
+
+
+def test_the_way_home_gets_past_a_bump_with_the_obstacle_on_the_other_side() -> None:
+    # The home way through a doorway as odometry remembers it, 10 cm off: driven plainly
+    # it stops at the jamb (test_route_follow.py), and the planner would carry on as if
+    # the robot stood at its switch point.
+    executor = IdealExecutor(WORLD, START, RADIUS)
+    robot = Robot(PARAMS, 0)
+    follower = BoundaryFollower(robot, "rdbm", Bumped(robot.pose, "right", 0.0))
+    gen: Generator[Action, Observation, bool] = go_back(robot, follower, DRIFTED)
+    seen: list[Observation] = []
+    try:
+        action = next(gen)
+        while True:
+            seen.append(executor.execute(action))
+            action = gen.send(seen[-1])
+    except StopIteration as stop:
+        reached = stop.value
+    assert reached is True
+    assert any(isinstance(obs, Bumped) for obs in seen)
+    assert executor.pose.x > 2.1 + RADIUS

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from btheta_daemon.coverage.actions import Action, Advance, Bumped, Observation
+from btheta_daemon.coverage.actions import Action, Advance, Bumped, FollowPath, Observation
 from btheta_daemon.coverage.boundary import BoundaryFollower, BoundaryMode
 from btheta_daemon.coverage.params import PlannerParams
 from btheta_daemon.coverage.robot import Robot
@@ -62,14 +62,20 @@ def follow_boundary(world: WorldMap, start: Pose, mode: BoundaryMode,
     gen: Generator[Action, Observation, bool] = follower.run()
     actions: list[tuple[Action, Observation]] = []
     action = next(gen)
+    closed: bool | None = None
     try:
         for _ in range(max_actions):
             obs = executor.execute(action)
             actions.append((action, obs))
             action = gen.send(obs)
     except StopIteration as stop:
-        return FollowRun(bool(stop.value), executor, robot, follower, actions)
-    raise AssertionError("boundary loop did not end")
+        closed = bool(stop.value)
+    if closed is None:
+        raise AssertionError("boundary loop did not end")
+    if closed and follower.home:
+        # Back to the switch point, as the planner's follow_boundary drives it.
+        executor.execute(FollowPath(tuple(follower.home), "boundary"))
+    return FollowRun(closed, executor, robot, follower, actions)
 
 
 def side_of(heading: float, origin: tuple[float, float], point: tuple[float, float]) -> float:

@@ -1,14 +1,17 @@
-"""Bumper switches of a disc touching several obstacles at once (sim/contact.py)."""
+"""Bumper switches of a disc touching several obstacles at once, and sliding along a wall
+except when pressed between two (sim/contact.py)."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import pytest
 
-from btheta_daemon.sim.contact import Nearest, bump_bits
+from btheta_daemon.sim.contact import Nearest, bump_bits, move_disc
 from btheta_daemon.sim.geometry import Clearance
-from btheta_daemon.sim.world import WorldMap
+from btheta_daemon.sim.world import WorldMap, load_map
 
 RES = 0.01
 RADIUS = 0.17
@@ -42,3 +45,42 @@ def test_contact_points_lists_every_touching_wall() -> None:
     points = _corner().contact_points(0.5 + RADIUS, 0.5 + RADIUS, RADIUS + 1e-4)
     assert any(abs(px - 0.5) < 1e-9 for px, _ in points)
     assert any(abs(py - 0.5) < 1e-9 for _, py in points)
+
+
+def _passage(width_px: int) -> Clearance:
+    """Walls left of x = 0.5 and right of x = 0.5 + width (a vertical passage), open above."""
+    grid = np.zeros((200, 200), dtype=bool)
+    grid[:, :50] = True
+    grid[:, 50 + width_px:] = True
+    return Clearance(WorldMap(occupied=grid, resolution=RES, origin=(0.0, 0.0)))
+
+
+@pytest.mark.parametrize(("width_px", "slides"), [(34, False), (36, True)])
+def test_a_disc_slides_along_a_wall_unless_the_passage_is_its_own_width(
+        width_px: int, slides: bool) -> None:
+    clearance = _passage(width_px)
+    x, y = 0.5 + RADIUS, 1.0  # touching the left wall
+    # Heading a little left of straight up: the move is cut at once by the left wall.
+    heading = math.pi / 2 + math.radians(3.0)
+    nx, ny = x + 0.05 * math.cos(heading), y + 0.05 * math.sin(heading)
+    move = move_disc(Nearest(clearance), x, y, nx, ny, RADIUS, 0.0)
+    assert move.blocked
+    assert (move.y - y > 0.04) is slides
+    if not slides:
+        assert (move.x, move.y) == pytest.approx((x, y), abs=1e-6)
+
+
+def test_a_disc_in_a_concave_corner_slides_off_the_edge_it_drives_into() -> None:
+    # paper-300-08 under the sloping edge of the L: two squares touch the disc at exactly
+    # its radius, one straight above (the nearest) and one up to the left. Driven west-
+    # south-west the move leaves the first and pushes into the second; sliding off the
+    # first moved nothing, and the robot stood there with its wheels turning.
+    path = Path(__file__).resolve().parents[2] / "maps" / "paper-300-08.yaml"
+    clearance = Clearance(load_map(path))
+    x, y = 2.6375633881184117, 0.34
+    assert clearance.nearest_point(x, y)[0] == pytest.approx(RADIUS)
+    heading = math.radians(-153.0)
+    move = move_disc(Nearest(clearance), x, y, x + 0.003 * math.cos(heading),
+                     y + 0.003 * math.sin(heading), RADIUS, 0.0)
+    assert math.dist((move.x, move.y), (x, y)) > 0.002
+    assert clearance.nearest_point(move.x, move.y)[0] >= RADIUS - 1e-9
