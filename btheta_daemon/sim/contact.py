@@ -31,6 +31,9 @@ BUMPER_TRAVEL = 0.0005
 # the simulated disc crept through one (paper-400-02's 30 cm between the ellipse and the
 # west wall) a slide of a centimetre per drive and was pinned in it.
 JAM_ANGLE = math.radians(160.0)
+# An obstacle this close (m) beyond the radius touches the disc: the geometry is exact to
+# 1e-6, and one a bumper's travel away may still be left behind by the slide.
+_TOUCH = 1e-6
 # Clearance kept below exact contact is at most this, m (the geometry is exact to 1e-6;
 # this keeps floating-point rounding from ever putting the disc inside a square).
 _CONTACT_SLACK = 1e-9
@@ -156,7 +159,7 @@ def _blocking(nearest: Nearest, x: float, y: float, ux: float, uy: float,
     the same distance, and sliding off the one the move leaves would not move the disc at
     all (paper-300-08: pinned under a sloping edge, the wheels turning, no bumper pressed)."""
     best, best_dot = nearest.direction(x, y), -math.inf
-    for qx, qy in nearest.contacts(x, y, radius + BUMPER_TRAVEL):
+    for qx, qy in nearest.contacts(x, y, radius + _TOUCH):
         dx, dy = qx - x, qy - y
         norm = math.hypot(dx, dy)
         if norm > 0.0 and (dx * ux + dy * uy) / norm > best_dot:
