@@ -15,8 +15,8 @@ of the motion are inputs too: applied at their logged frame (/btheta/control).
 
 The runner's per-frame glue around the Pilot (send the tick's command; re-send Safe when the
 OI reports Passive, at most every SAFE_RETRY; the opening, reconnect and shutdown commands)
-is mirrored here in `_Replay`; the watchdog's between-frame link check is called after
-each frame, as the lockstep event loop runs it.
+is mirrored here in `_Replay`; the watchdog's between-frame link check is applied where
+the log says it found a silent or lost link.
 """
 
 from __future__ import annotations
@@ -252,7 +252,11 @@ class _Replay:
         if tick.passive and not tick.end_run and t - self.safe_sent > SAFE_RETRY:
             self.safe_sent = t
             self._send(t, Safe())
-        self.pilot.check_link(t)  # the lockstep watchdog runs between every two frames
+        # No link check of our own here: when the live watchdog ran depends on how the
+        # event loop interleaved it with the reader (a read can carry several frames,
+        # and a frame the guard rejects does not count as one), and a check that finds
+        # nothing changes nothing. What it found is logged (LINK_SILENT / LINK_LOST) and
+        # applied at that time in on_entry.
         self.silent_at = None
         self._compare()
 

@@ -20,6 +20,10 @@ from tests.replay.logs import record_run
     # A lossy link: frames lost (the watchdog stops the wheels if a burst of them is long
     # enough), the run completes.
     ("drop=0.02", "completed"),
+    # Corrupt bytes: frames fail their checksum, a few pass it and the guard rejects
+    # them; --check held only while the live watchdog happened to run between every
+    # two logged frames.
+    ("corrupt=0.03", "completed"),
 ])
 def test_a_run_ended_by_a_fault(fault: str, ended: str, tmp_path: Path) -> None:
     run = record_run(tmp_path, faults=parse_faults([fault]))
@@ -28,7 +32,7 @@ def test_a_run_ended_by_a_fault(fault: str, ended: str, tmp_path: Path) -> None:
     name, value = fault.split("=")
     assert s.faults == (f"{name}={float(value)}",)
     assert s.frames == run.outcome.result.stream.frames
-    if fault.startswith("drop"):
+    if fault.startswith(("drop", "corrupt")):
         assert "bytes dropped" in s.stream and " 0 frames missing" not in s.stream
     else:
         assert s.safety
