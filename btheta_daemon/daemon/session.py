@@ -26,6 +26,7 @@ from btheta_daemon.daemon.checkpoint import (
 from btheta_daemon.daemon.clock import Clock, MonotonicClock
 from btheta_daemon.daemon.connection import RobotConnection
 from btheta_daemon.daemon.log_extras import log_world, source_metadata
+from btheta_daemon.daemon.log_process import ProcessMcapLog
 from btheta_daemon.daemon.mcap_log import McapLog
 from btheta_daemon.daemon.mcap_writer import run_metadata
 from btheta_daemon.daemon.notify import Notifier
@@ -71,12 +72,14 @@ def map_record(map_path: Path | None) -> dict[str, str]:
     return {} if map_path is None else {"map_path": str(map_path.resolve())}
 
 
-def open_log(config: Config, directory: Path, run_id: str, **extra: str) -> McapLog:
+def open_log(config: Config, directory: Path, run_id: str, *,
+             writer: type[McapLog] = McapLog, **extra: str) -> McapLog:
+    """The run's log; `writer=ProcessMcapLog` has a child process write it."""
     # Every log names the code that wrote it, so `replay --check` can tell an edited
     # install from a real divergence.
     metadata = run_metadata(render_config(config), config.planner.seed,
                             **{**source_metadata(), **extra})
-    return McapLog(directory, run_id, metadata,
+    return writer(directory, run_id, metadata,
                    rotate_bytes=int(config.log.rotate_mb * _MB),
                    flush_interval=config.log.flush_interval,
                    packet_names={pid: spec.name for pid, spec in PACKETS.items()})
@@ -152,8 +155,10 @@ class SimSession:
         self.transport = SimTransport(self.robot, speed=speed)
         self.run_id = run_id or new_run_id()
         fault_text = (faults or FaultConfig()).model_dump_json()
+        # A simulation at --speed max spends a quarter of its frame on the log: a child
+        # process writes it on the other core (daemon/log_process.py).
         self.log = None if log_dir is None else open_log(
-            config, log_dir, self.run_id, map=world.name,
+            config, log_dir, self.run_id, writer=ProcessMcapLog, map=world.name,
             start=f"{pose.x},{pose.y},{pose.theta}", faults=fault_text,
             planner_seed=str(seed),  # the planner's seed here, not config.planner.seed
             **map_record(map_path))

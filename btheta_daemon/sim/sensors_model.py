@@ -124,23 +124,7 @@ class IrCaster:
         reach = limit + BOX_SLACK
         if self._box_free(ix, iy, u + reach * dx, v + reach * dy, dx >= 0.0, dy >= 0.0):
             return math.inf
-        step_x, next_x, delta_x = _axis(u, ix, dx)
-        step_y, next_y, delta_y = _axis(v, iy, dy)
-        ix += 1
-        iy += 1
-        while True:
-            if next_x < next_y:
-                t = next_x
-                ix += step_x
-                next_x += delta_x
-            else:
-                t = next_y
-                iy += step_y
-                next_y += delta_y
-            if t > limit:
-                return math.inf
-            if occ[iy][ix]:
-                return t * res
+        return self._walk(u, v, ix, iy, dx, dy, limit) * res
 
     def _box_free(self, ix: int, iy: int, eu: float, ev: float, east: bool,
                   north: bool) -> bool:
@@ -181,14 +165,71 @@ class IrCaster:
             return self._nothing
         pose = (x, y, theta)
         if pose != self._last_pose or len(self._last) != len(angles):
-            readings = []
-            ray = self.ray
-            for dx, dy in self._directions(theta, angles):  # read() for each, inlined
-                reach = ray(x + rim * dx, y + rim * dy, dx, dy, IR_RANGE)
-                readings.append(NOTHING_SEEN if reach >= IR_RANGE else _reading(reach))
-            self._last = tuple(readings)
+            self._last = self._cast_all(x, y, rim, self._directions(theta, angles))
             self._last_pose = pose
         return self._last
+
+    def _cast_all(self, x: float, y: float, rim: float,
+                  directions: list[tuple[float, float]]) -> tuple[IrReading, ...]:
+        """read() for each direction: ray() and _box_free() inlined, the same arithmetic
+        in the same order (a frame near a wall casts all six; the calls cost more than
+        the walks)."""
+        res, ox, oy, w, h = self._res, self._ox, self._oy, self._w, self._h
+        occ, lower = self._occ, self._lower
+        counts, stride = self._counts, self._stride
+        limit = IR_RANGE / res
+        reach = limit + BOX_SLACK
+        readings: list[IrReading] = []
+        for dx, dy in directions:
+            u, v = (x + rim * dx - ox) / res, (y + rim * dy - oy) / res
+            ix, iy = math.floor(u), math.floor(v)
+            if not (0 <= ix < w and 0 <= iy < h) or occ[iy + 1][ix + 1]:
+                readings.append(_reading(0.0))
+                continue
+            if lower is not None and lower[iy + 1][ix + 1] > limit:
+                readings.append(NOTHING_SEEN)
+                continue
+            eu, ev = u + reach * dx, v + reach * dy
+            if dx >= 0.0:
+                j0, j1 = ix, math.floor(eu + BOX_SLACK)
+            else:
+                j0, j1 = math.floor(eu - BOX_SLACK), ix
+            if dy >= 0.0:
+                i0, i1 = iy, math.floor(ev + BOX_SLACK)
+            else:
+                i0, i1 = math.floor(ev - BOX_SLACK), iy
+            if not (j0 < -1 or j1 > w or i0 < -1 or i1 > h):
+                top, bottom = (i1 + 2) * stride, (i0 + 1) * stride
+                if not (counts[top + j1 + 2] - counts[bottom + j1 + 2]
+                        - counts[top + j0 + 1] + counts[bottom + j0 + 1]):
+                    readings.append(NOTHING_SEEN)
+                    continue
+            t = self._walk(u, v, ix, iy, dx, dy, limit)
+            readings.append(NOTHING_SEEN if t * res >= IR_RANGE else _reading(t * res))
+        return tuple(readings)
+
+    def _walk(self, u: float, v: float, ix: int, iy: int, dx: float, dy: float,
+              limit: float) -> float:
+        """ray()'s cell walk from pixel (ix, iy): the ray parameter (pixels) of the first
+        occupied square, or inf beyond limit."""
+        occ = self._occ
+        step_x, next_x, delta_x = _axis(u, ix, dx)
+        step_y, next_y, delta_y = _axis(v, iy, dy)
+        ix += 1
+        iy += 1
+        while True:
+            if next_x < next_y:
+                t = next_x
+                ix += step_x
+                next_x += delta_x
+            else:
+                t = next_y
+                iy += step_y
+                next_y += delta_y
+            if t > limit:
+                return math.inf
+            if occ[iy][ix]:
+                return t
 
     def _directions(self, theta: float, angles: tuple[float, ...]
                     ) -> list[tuple[float, float]]:
