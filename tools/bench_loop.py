@@ -11,6 +11,8 @@ Usage: .venv/bin/python tools/bench_loop.py [--map maps/paper-400-01.yaml] [--se
    large multi-goal Theta* search (a 160 x 160 cell model, corner to corner) runs in
    `asyncio.to_thread`, as the planner's searches do; a probe task sleeping 1 ms records
    how late it wakes. Targets: no stall > 5 ms, no frame dropped (StreamParser stats).
+   The same probe runs for 2 s before the search with nothing else to do: the lag a
+   loaded machine adds by itself (judge the stall figure against it).
 3. --full: the wall time of `btheta sim --speed max` on the map (target < 60 s).
 """
 
@@ -18,12 +20,15 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Awaitable
 from pathlib import Path
+from typing import TypeVar
 
 from btheta_daemon.config import Config
 from btheta_daemon.coverage.theta_star import theta_star
@@ -37,6 +42,8 @@ STALL_TARGET_MS = 5.0
 WALL_TARGET_S = 60.0
 PROBE_PERIOD = 0.001  # s: the lag probe's sleep
 SEARCH_SIDE = 160  # cells per side of the synthetic model the search runs on
+NOISE_SECONDS = 2.0  # s of probing with no search, for the machine's own wake-up lag
+_T = TypeVar("_T")
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -77,22 +84,33 @@ async def _probe(lags: list[float], stop: asyncio.Event) -> None:
         lags.append(loop.time() - before - PROBE_PERIOD)
 
 
-async def stalls(map_path: Path) -> None:
-    world = load_map(map_path)
-    config = Config.model_validate({"planner": {"max_duration": 30.0}})
-    session = SimSession(config, world, speed=1.0)
-    run = asyncio.create_task(session.run(), name="bench-run")
-    await asyncio.sleep(1.0)  # the run is under way: frames flowing, robot driving
+async def _lags_during(task: Awaitable[_T]) -> tuple[_T, list[float]]:
+    """What `task` returns, and how late the 1 ms probe woke while it ran."""
     lags: list[float] = []
     stop = asyncio.Event()
     probe = asyncio.create_task(_probe(lags, stop), name="bench-probe")
+    try:
+        return await task, lags
+    finally:
+        stop.set()
+        await probe
+
+
+async def stalls(map_path: Path) -> None:
+    world = load_map(map_path)
+    config = Config.model_validate({"planner": {"max_duration": 60.0}})
+    session = SimSession(config, world, speed=1.0)
+    run = asyncio.create_task(session.run(), name="bench-run")
+    await asyncio.sleep(1.0)  # the run is under way: frames flowing, robot driving
+    # The same probe with no search running: how late the machine itself wakes the loop
+    # (on a shared machine, other processes' load; nothing the daemon can change).
+    _, idle = await _lags_during(asyncio.sleep(NOISE_SECONDS))
     frames_before = session.daemon.pilot.frames
     started = time.perf_counter()
-    expansions = await think_in_thread(_search)  # as the daemon runs its planner
+    # As the daemon runs its planner.
+    expansions, lags = await _lags_during(think_in_thread(_search))
     searched = time.perf_counter() - started
     frames = session.daemon.pilot.frames - frames_before
-    stop.set()
-    await probe
     session.daemon.request_stop("bench over")
     outcome = await run
     worst = max(lags) * 1000.0
@@ -103,6 +121,9 @@ async def stalls(map_path: Path) -> None:
     print(f"event-loop lag while searching: p99 {_percentile(lags, 0.99) * 1000:.2f} ms, "
           f"max {worst:.2f} ms (target < {STALL_TARGET_MS} ms: "
           f"{'met' if worst < STALL_TARGET_MS else 'MISSED'})")
+    print(f"event-loop lag with no search ({NOISE_SECONDS:g} s, the machine's noise): "
+          f"p99 {_percentile(idle, 0.99) * 1000:.2f} ms, max {max(idle) * 1000:.2f} ms; "
+          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     print(f"stream: {stats.frames} frames, {stats.checksum_errors} bad checksums, "
           f"{stats.resyncs} resyncs, {stats.bytes_dropped} bytes dropped")
 

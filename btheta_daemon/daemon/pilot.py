@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from btheta_daemon.coverage.actions import Action, Observation
 from btheta_daemon.daemon.motion import Contact, MotionController
@@ -37,9 +37,9 @@ _LIGHT_AHEAD = 0b011110
 _STASIS = 58
 
 
-@dataclass(frozen=True, slots=True)
-class Tick:
-    """What one frame produced."""
+class Tick(NamedTuple):
+    """What one frame produced (a NamedTuple: built every frame, where a frozen dataclass
+    costs several times as much to build)."""
 
     pose: Pose  # planner frame, after any correction
     command: WheelCommand  # what to send now (safety applied)

@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Protocol
 
@@ -172,7 +171,7 @@ class ResyncPilot(Pilot):
         already, self._already = self._already, 0.0
         if isinstance(obs, Bumped):
             obs = Bumped(obs.pose, obs.side, obs.travelled + already)
-        return dataclasses.replace(tick, observation=obs)
+        return tick._replace(observation=obs)
 
 
 def _counts(frame: SensorFrame) -> tuple[int, int] | None:

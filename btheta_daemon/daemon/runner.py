@@ -54,9 +54,12 @@ MODEL_EVERY = 10.0
 SAFE_RETRY = 0.5
 # GIL switch interval during a run, s. The planner's Theta* runs in a thread; with Python's
 # default 5 ms the stream handler can wait several slices for the GIL while a search runs
-# (measured by tools/bench_loop.py). 1 ms bounds that wait; the cost is a little more
-# switching overhead in the planner thread.
-GIL_SWITCH_INTERVAL = 0.001
+# (measured by tools/bench_loop.py). The loop asks for the GIL only when it wakes (a frame,
+# a timer), so a short interval costs the search a switch per wake-up and nothing while
+# the loop sleeps (in lockstep it sleeps through every search). 0.2 ms against 1 ms:
+# the probe's p99 lag during a search 4-5 ms -> 0.8-3 ms on the loaded 2-CPU machine;
+# 0.1 and 0.05 ms were no better.
+GIL_SWITCH_INTERVAL = 0.0002
 # In lockstep the reader yields to the loop at least every this many frames (and on every
 # frame that hands the planner an observation or raises a safety event): 16 frames are
 # 240 ms of simulated time but only a few ms of wall time at --speed max.

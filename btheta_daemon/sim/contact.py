@@ -9,8 +9,7 @@ in place sweeps no new area.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 # The bumper covers the front half of the disc (spec p. 5 drawing); a contact further back
 # than this from the heading presses no bumper switch. Slightly under 90 degrees so a disc
@@ -75,10 +74,10 @@ class Nearest:
         return ((qx - x) / d, (qy - y) / d) if d > 0.0 else (1.0, 0.0)
 
 
-@dataclass(frozen=True, slots=True)
-class Move:
+class Move(NamedTuple):
     """Where a step ended, whether an obstacle cut it short, and where the disc touched
-    before sliding (so a recorded path of straight pieces never cuts a corner)."""
+    before sliding (so a recorded path of straight pieces never cuts a corner). A
+    NamedTuple: one is built every tick, and a frozen dataclass costs more to build."""
 
     x: float
     y: float

@@ -65,11 +65,13 @@ class FrameEncoder:
         for rid in ids:
             indices.append(CONST + rid)
             indices.extend(packet_ids(rid, model))
-        indices.append(CONST)  # checksum slot, filled after packing
-        self._pack = layout.full.pack
+        indices.append(CONST)  # checksum slot (the constant 0), filled after packing
+        self._pack_into = layout.full.pack_into
         self._get = _getter(indices)
+        self._frame = bytearray(layout.size)  # packed into, frame after frame
 
     def encode(self, table: Sequence[int]) -> bytes:
-        frame = bytearray(self._pack(*self._get(table)))
+        frame = self._frame
+        self._pack_into(frame, 0, *self._get(table))
         frame[-1] = -sum(frame) & 0xFF  # byte sum 0 mod 256 (spec p. 22)
         return bytes(frame)

@@ -204,8 +204,17 @@ class IrCaster:
                         - counts[top + j0 + 1] + counts[bottom + j0 + 1]):
                     readings.append(NOTHING_SEEN)
                     continue
-            t = self._walk(u, v, ix, iy, dx, dy, limit)
-            readings.append(NOTHING_SEEN if t * res >= IR_RANGE else _reading(t * res))
+            t = self._walk(u, v, ix, iy, dx, dy, limit) * res
+            if t >= IR_RANGE:
+                readings.append(NOTHING_SEEN)
+                continue
+            # _reading(t), inlined.
+            ratio = IR_D0 / (max(t, 0.0) + IR_D0)
+            key = (min(IR_FULL, round(IR_FULL * ratio * ratio)), t < IR_BIT_DISTANCE)
+            reading = _READINGS.get(key)
+            if reading is None:
+                reading = _READINGS[key] = IrReading(*key)
+            readings.append(reading)
         return tuple(readings)
 
     def _walk(self, u: float, v: float, ix: int, iy: int, dx: float, dy: float,
@@ -213,8 +222,20 @@ class IrCaster:
         """ray()'s cell walk from pixel (ix, iy): the ray parameter (pixels) of the first
         occupied square, or inf beyond limit."""
         occ = self._occ
-        step_x, next_x, delta_x = _axis(u, ix, dx)
-        step_y, next_y, delta_y = _axis(v, iy, dy)
+        # Per axis: the step, the ray parameter of the first cell border, and the
+        # parameter per cell.
+        if dx > 1e-12:
+            step_x, next_x, delta_x = 1, (ix + 1 - u) / dx, 1.0 / dx
+        elif dx < -1e-12:
+            step_x, next_x, delta_x = -1, (ix - u) / dx, -1.0 / dx
+        else:
+            step_x, next_x, delta_x = 0, math.inf, math.inf
+        if dy > 1e-12:
+            step_y, next_y, delta_y = 1, (iy + 1 - v) / dy, 1.0 / dy
+        elif dy < -1e-12:
+            step_y, next_y, delta_y = -1, (iy - v) / dy, -1.0 / dy
+        else:
+            step_y, next_y, delta_y = 0, math.inf, math.inf
         ix += 1
         iy += 1
         while True:
@@ -240,15 +261,6 @@ class IrCaster:
                           for angle in angles]
             self._heading, self._angles = theta, angles
         return self._unit
-
-
-def _axis(p: float, cell: int, d: float) -> tuple[int, float, float]:
-    """Step, ray parameter of the first cell border, and parameter per cell along one axis."""
-    if d > 1e-12:
-        return 1, (cell + 1 - p) / d, 1.0 / d
-    if d < -1e-12:
-        return -1, (cell - p) / d, -1.0 / d
-    return 0, math.inf, math.inf
 
 
 def cliff_flags(world: WorldMap, x: float, y: float, theta: float) -> tuple[bool, ...]:
