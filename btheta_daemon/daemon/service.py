@@ -146,8 +146,8 @@ class Service:
         store, resume = checkpoint_for_run(self.config.paths.state_dir)
         run_id = resume.run_id if resume is not None else new_run_id()
         name = run_id if resume is None else f"{run_id}-restart{resume.restarts + 1}"
-        mcap = open_log(self.config, self.log_dir, name, port=self.config.robot.port,
-                        **resume_metadata(resume))
+        mcap = open_log(self.config, self.log_dir, name,
+                        {"port": self.config.robot.port, **resume_metadata(resume)})
         try:
             self.daemon = build_daemon(self.config, self._transport_factory(), log=mcap,
                                        run_id=run_id, notifier=self.notifier,

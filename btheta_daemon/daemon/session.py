@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -72,9 +72,10 @@ def map_record(map_path: Path | None) -> dict[str, str]:
     return {} if map_path is None else {"map_path": str(map_path.resolve())}
 
 
-def open_log(config: Config, directory: Path, run_id: str, *,
-             writer: type[McapLog] = McapLog, **extra: str) -> McapLog:
-    """The run's log; `writer=ProcessMcapLog` has a child process write it."""
+def open_log(config: Config, directory: Path, run_id: str, extra: Mapping[str, str], *,
+             writer: type[McapLog] = McapLog) -> McapLog:
+    """The run's log with `extra` metadata; `writer=ProcessMcapLog` has a child process
+    write it."""
     # Every log names the code that wrote it, so `replay --check` can tell an edited
     # install from a real divergence.
     metadata = run_metadata(render_config(config), config.planner.seed,
@@ -158,10 +159,12 @@ class SimSession:
         # A simulation at --speed max spends a quarter of its frame on the log: a child
         # process writes it on the other core (daemon/log_process.py).
         self.log = None if log_dir is None else open_log(
-            config, log_dir, self.run_id, writer=ProcessMcapLog, map=world.name,
-            start=f"{pose.x},{pose.y},{pose.theta}", faults=fault_text,
-            planner_seed=str(seed),  # the planner's seed here, not config.planner.seed
-            **map_record(map_path))
+            config, log_dir, self.run_id, {
+                "map": world.name, "start": f"{pose.x},{pose.y},{pose.theta}",
+                "faults": fault_text,
+                # the planner's seed here, not config.planner.seed
+                "planner_seed": str(seed), **map_record(map_path)},
+            writer=ProcessMcapLog)
         if self.log is not None:
             log_world(self.log, world, self.robot.time)
         robot = self.robot

@@ -127,10 +127,10 @@ class RestartingSimSession:
         if self.log_dir is None:
             return None
         # A restarted run's log holds the checkpoint it resumed from: replay needs it.
-        mcap = open_log(self.config, self.log_dir, name, map=self.world.name,
-                        start=f"{self.start.x},{self.start.y},{self.start.theta}",
-                        faults=self.faults.model_dump_json(), planner_seed=str(self.seed),
-                        **map_record(self.map_path), **resume_metadata(resume))
+        mcap = open_log(self.config, self.log_dir, name, {
+            "map": self.world.name, "start": f"{self.start.x},{self.start.y},{self.start.theta}",
+            "faults": self.faults.model_dump_json(), "planner_seed": str(self.seed),
+            **map_record(self.map_path), **resume_metadata(resume)})
         log_world(mcap, self.world, self.robot.time)
         self.logs.append(mcap)
         return mcap
