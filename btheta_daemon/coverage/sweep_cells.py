@@ -18,9 +18,6 @@ import numpy as np
 from btheta_daemon.coverage.model_m import Cell
 from btheta_daemon.coverage.robot import Robot
 
-# Edge-point pairs tested at once by points_in_polygon (bounds its memory).
-POLYGON_BLOCK = 1 << 20
-
 
 def mark_swept_cells(robot: Robot) -> int:
     """Add to M every cell near the new boundary sweep whose whole square the robot's own
@@ -52,21 +49,25 @@ def mark_swept_cells(robot: Robot) -> int:
 
 
 def points_in_polygon(px: np.ndarray, py: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Even-odd test of each point against the closed polygon (rows x, y)."""
+    """Even-odd test of each point against the closed polygon (rows x, y): a point is
+    inside when an odd number of edges cross the ray from it towards +x."""
     flat_x, flat_y = px.ravel(), py.ravel()
     crossings = np.zeros(flat_x.shape, dtype=np.int64)
     xa, ya = poly[:, 0], poly[:, 1]
     xb, yb = np.roll(xa, -1), np.roll(ya, -1)
     keep = ya != yb
     xa, ya, xb, yb = xa[keep], ya[keep], xb[keep], yb[keep]
-    # Edges in blocks, each against every point at once (a block x points matrix).
-    block = max(1, POLYGON_BLOCK // max(1, flat_x.size))
-    for k in range(0, xa.size, block):
-        x0, y0 = xa[k:k + block, None], ya[k:k + block, None]
-        x1, y1 = xb[k:k + block, None], yb[k:k + block, None]
-        crosses = (flat_y < y0) != (flat_y < y1)
-        xc = x0 + (flat_y - y0) * (x1 - x0) / (y1 - y0)
-        crossings += np.count_nonzero(crosses & (flat_x < xc), axis=0)
+    # Points of one y share the edges that cross their row and where: one scanline each,
+    # its crossings sorted, counts the crossings right of every point on it at once.
+    rows, row_of = np.unique(flat_y, return_inverse=True)
+    order = np.argsort(row_of, kind="stable")
+    starts = np.searchsorted(row_of[order], np.arange(rows.size + 1))
+    for k, y in enumerate(rows):
+        crosses = (y < ya) != (y < yb)
+        x0, y0, x1, y1 = xa[crosses], ya[crosses], xb[crosses], yb[crosses]
+        xc = np.sort(x0 + (y - y0) * (x1 - x0) / (y1 - y0))
+        members = order[starts[k]:starts[k + 1]]
+        crossings[members] = xc.size - np.searchsorted(xc, flat_x[members], side="right")
     inside: np.ndarray = (crossings % 2 == 1).reshape(px.shape)
     return inside
 

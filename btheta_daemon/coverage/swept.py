@@ -22,6 +22,12 @@ INITIAL_HALF_DIAMETERS = 16
 # A cell centre this much (metres) inside the disc's rim counts as swept: never claim more
 # than the disc covered because of rounding.
 RIM_MARGIN = 1e-9
+# Sweeps deferred at most before they are marked (they are marked in batches, which costs
+# a few microseconds a sweep instead of some fifty one by one).
+PENDING_SWEEPS = 512
+
+# A deferred sweep: its box's first row and column, rows and columns, the segment's ends.
+_Pending = tuple[int, int, int, int, float, float, float, float]
 
 
 class SweptMap:
@@ -31,10 +37,16 @@ class SweptMap:
         self.radius = diameter / 2.0
         self.cell = diameter / CELLS_PER_DIAMETER
         n = 2 * INITIAL_HALF_DIAMETERS * CELLS_PER_DIAMETER
-        self.grid: BoolGrid = np.zeros((n, n), dtype=bool)
+        self._grid: BoolGrid = np.zeros((n, n), dtype=bool)
+        # Sweeps not yet marked: (first row, first column, rows, columns) of the box and
+        # the segment's ends.
+        self._pending: list[_Pending] = []
         # Planner-frame position of the lower-left corner of raster cell [0, 0].
         self.x0 = -n / 2 * self.cell
         self.y0 = -n / 2 * self.cell
+        self._centres_key: tuple[float, float, tuple[int, ...]] | None = None
+        self._xs: npt.NDArray[np.float64] = np.zeros(0)
+        self._ys: npt.NDArray[np.float64] = np.zeros(0)
 
     def index(self, x: float, y: float) -> tuple[int, int]:
         """(row, column) of the raster cell holding the planner-frame point."""
@@ -53,35 +65,82 @@ class SweptMap:
     def _ensure(self, xmin: float, ymin: float, xmax: float, ymax: float) -> None:
         """Grow the raster (doubling) until it holds the box."""
         while True:
-            rows, cols = self.grid.shape
+            rows, cols = self._grid.shape
             r0, c0 = self.index(xmin, ymin)
             r1, c1 = self.index(xmax, ymax)
             if r0 >= 0 and c0 >= 0 and r1 < rows and c1 < cols:
                 return
             grown = np.zeros((rows * 2, cols * 2), dtype=bool)
-            grown[rows // 2:rows // 2 + rows, cols // 2:cols // 2 + cols] = self.grid
-            self.grid = grown
+            grown[rows // 2:rows // 2 + rows, cols // 2:cols // 2 + cols] = self._grid
+            self._grid = grown
             self.x0 -= cols // 2 * self.cell
             self.y0 -= rows // 2 * self.cell
 
+    @property
+    def grid(self) -> BoolGrid:
+        """The raster (row y, column x); True where swept. Sweeps not yet marked are
+        marked first."""
+        self._mark_pending()
+        return self._grid
+
+    @grid.setter
+    def grid(self, value: BoolGrid) -> None:
+        self._mark_pending()
+        self._grid = value
+
     def sweep(self, x0: float, y0: float, x1: float, y1: float) -> None:
-        """Mark the capsule swept by the disc moving straight from (x0, y0) to (x1, y1)."""
+        """Mark the capsule swept by the disc moving straight from (x0, y0) to (x1, y1).
+
+        The marking is deferred until the raster is next read (or grows, or PENDING_SWEEPS
+        wait): sweeps of one box shape are then marked together, each exactly as alone."""
         r = self.radius
-        self._ensure(min(x0, x1) - r, min(y0, y1) - r, max(x0, x1) + r, max(y0, y1) + r)
-        row0, col0 = self.index(min(x0, x1) - r, min(y0, y1) - r)
-        row1, col1 = self.index(max(x0, x1) + r, max(y0, y1) + r)
-        # Offsets from the segment's start, broadcast row (y) against column (x).
-        px = (self.x0 + (np.arange(col0, col1 + 1) + 0.5) * self.cell - x0)[None, :]
-        py = (self.y0 + (np.arange(row0, row1 + 1) + 0.5) * self.cell - y0)[:, None]
-        ax, ay = x1 - x0, y1 - y0
-        length2 = ax * ax + ay * ay
-        # A segment of length 0 is a disc: u = 0.
-        scale = 1.0 / length2 if length2 > 0.0 else 0.0
-        u = np.clip((px * ax + py * ay) * scale, 0.0, 1.0)
-        dx, dy = px - u * ax, py - u * ay
-        limit = r - RIM_MARGIN
-        inside = dx * dx + dy * dy <= limit * limit
-        self.grid[row0:row1 + 1, col0:col1 + 1] |= inside
+        xmin, ymin = min(x0, x1) - r, min(y0, y1) - r
+        xmax, ymax = max(x0, x1) + r, max(y0, y1) + r
+        row0, col0 = self.index(xmin, ymin)
+        row1, col1 = self.index(xmax, ymax)
+        rows, cols = self._grid.shape
+        if row0 < 0 or col0 < 0 or row1 >= rows or col1 >= cols:
+            # Pending sweeps are marked on the raster (cell centres) they were made on.
+            self._mark_pending()
+            self._ensure(xmin, ymin, xmax, ymax)
+            row0, col0 = self.index(xmin, ymin)
+            row1, col1 = self.index(xmax, ymax)
+        self._pending.append((row0, col0, row1 - row0 + 1, col1 - col0 + 1, x0, y0, x1, y1))
+        if len(self._pending) >= PENDING_SWEEPS:
+            self._mark_pending()
+
+    def _mark_pending(self) -> None:
+        """Mark the deferred sweeps, one batch per box shape."""
+        pending = self._pending
+        if not pending:
+            return
+        self._pending = []
+        shapes: dict[tuple[int, int], list[_Pending]] = {}
+        for item in pending:
+            shapes.setdefault((item[2], item[3]), []).append(item)
+        xs, ys = self._centres()
+        for (h, w), items in shapes.items():
+            boxes = np.asarray([item[:2] for item in items], dtype=np.int64)
+            ends = np.asarray([item[4:] for item in items], dtype=float)
+            rows_at = boxes[:, :1] + np.arange(h)
+            cols_at = boxes[:, 1:] + np.arange(w)
+            inside = _capsules(xs[cols_at], ys[rows_at], ends, self.radius - RIM_MARGIN)
+            shape = (len(items), h, w)
+            self._grid[np.broadcast_to(rows_at[:, :, None], shape)[inside],
+                       np.broadcast_to(cols_at[:, None, :], shape)[inside]] = True
+
+    def _centres(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The planner-frame x of every raster column's centre and y of every row's, as
+        `centre` gives them (kept until the raster grows)."""
+        key = (self.x0, self.y0, self._grid.shape)
+        if self._centres_key != key:
+            rows, cols = self._grid.shape
+            self._xs = np.asarray(self.x0 + (np.arange(cols) + 0.5) * self.cell,
+                                  dtype=np.float64)
+            self._ys = np.asarray(self.y0 + (np.arange(rows) + 0.5) * self.cell,
+                                  dtype=np.float64)
+            self._centres_key = key
+        return self._xs, self._ys
 
     def is_swept(self, x: float, y: float) -> bool:
         row, col = self.index(x, y)
@@ -154,3 +213,34 @@ class SweptMap:
                 if c0 <= c1:
                     mask[row - r0, c0 - b0:c1 - b0 + 1] = True
         return r0, b0, mask
+
+
+
+def _capsules(xs: npt.NDArray[np.float64], ys: npt.NDArray[np.float64],
+              ends: npt.NDArray[np.float64], limit: float) -> npt.NDArray[np.bool_]:
+    """For k segments (ends: rows x0, y0, x1, y1) and the centres of their boxes' columns
+    (xs, k x w) and rows (ys, k x h): which centres lie within limit of the segment (k x h
+    x w). Each centre's nearest point of its segment is at u = clip(p . a / |a|^2, 0, 1),
+    p the centre and a the segment from its start (u = 0 for a segment of length 0)."""
+    x0, y0 = ends[:, 0:1], ends[:, 1:2]
+    ax, ay = ends[:, 2:3] - x0, ends[:, 3:4] - y0
+    length2 = ax * ax + ay * ay
+    with np.errstate(over="ignore"):
+        # (A segment too short for its square's reciprocal gets an infinite scale, as the
+        # float division of one segment at a time gives it.)
+        scale = np.divide(1.0, length2, out=np.zeros_like(length2), where=length2 > 0.0)
+    px = xs - x0
+    py = ys - y0
+    u = (py * ay)[:, :, None] + (px * ax)[:, None, :]
+    u *= scale[:, :, None]
+    np.maximum(u, 0.0, out=u)
+    np.minimum(u, 1.0, out=u)
+    dx = u * ax[:, :, None]
+    np.subtract(px[:, None, :], dx, out=dx)
+    u *= ay[:, :, None]
+    dy = np.subtract(py[:, :, None], u, out=u)
+    dx *= dx
+    dy *= dy
+    dx += dy
+    inside: npt.NDArray[np.bool_] = dx <= limit * limit
+    return inside

@@ -32,9 +32,16 @@ STEPS: tuple[tuple[int, int, float], ...] = (
     (1, 1, math.sqrt(2.0)), (1, -1, math.sqrt(2.0)), (-1, 1, math.sqrt(2.0)),
     (-1, -1, math.sqrt(2.0)),
 )
+# STEPS in row-major order of the cells they lead to, with their lengths and half those.
+_ROW_MAJOR = sorted(STEPS)
+_ROW_MAJOR_WEIGHTS = np.asarray([w for _, _, w in _ROW_MAJOR])
+_ROW_MAJOR_HALF_WEIGHTS = np.asarray([w * 0.5 for _, _, w in _ROW_MAJOR])
 # A way over the mask joins a route vertex from a mask cell at most this many raster cells
 # off it in row and column (the vertex itself may lie closer to a wall than the mask allows).
 JOIN_CELLS = 2
+# The join offsets (row, column), rows outer.
+_JOIN_ROWS = np.repeat(np.arange(-JOIN_CELLS, JOIN_CELLS + 1), 2 * JOIN_CELLS + 1)
+_JOIN_COLS = np.tile(np.arange(-JOIN_CELLS, JOIN_CELLS + 1), 2 * JOIN_CELLS + 1)
 # Line-of-sight samples per raster cell along a shortcut.
 SAMPLES_PER_CELL = 2.0
 
@@ -56,10 +63,45 @@ def strict_mask(swept: SweptMap, radius: float, around: Point | None = None,
     if r0 >= r1 or c0 >= c1:
         return mask
     # Beyond the box counts as unswept: the clearance near its edge is never overstated.
-    crop = np.pad(grid[r0:r1, c0:c1], 1)
-    clear = ndimage.distance_transform_edt(crop)[1:-1, 1:-1] * swept.cell
-    mask[r0:r1, c0:c1] = clear >= radius + swept.cell
+    mask[r0:r1, c0:c1] = clear_cells(grid[r0:r1, c0:c1], room_limit(radius + swept.cell,
+                                                                     swept.cell))
     return mask
+
+
+def room_limit(room: float, cell: float) -> int:
+    """The least squared distance k (in raster cells; an integer on the raster) with
+    sqrt(k) * cell >= room: the clearance test a Euclidean distance transform's distances
+    (square roots of integers) would face, evaluated the same way."""
+    k = 0
+    while math.sqrt(k) * cell < room:
+        k += 1
+    return k
+
+
+def clear_cells(crop: BoolGrid, limit: int) -> BoolGrid:
+    """The cells of crop with no cell that is False (outside crop counting as False) at a
+    squared distance below limit: the same as a Euclidean distance transform of the crop
+    padded with False compared against sqrt(limit), exactly (integer offsets), but as a
+    union of row windows (an erosion by the disc), some ten times cheaper."""
+    if limit <= 0:
+        return np.ones_like(crop)
+    reach = math.isqrt(limit - 1)
+    rows, cols = crop.shape
+    # Per row, a running count of the False cells; a window holds one where it grows.
+    count = np.zeros((rows + 2 * reach, cols + 2 * reach + 1), dtype=np.int32)
+    np.cumsum(~np.pad(crop, reach), axis=1, out=count[:, 1:])
+    blocked = np.zeros(crop.shape, dtype=bool)
+    windows: dict[int, BoolGrid] = {}
+    for dr in range(-reach, reach + 1):
+        # The widest column offset dc with dr^2 + dc^2 < limit.
+        w = math.isqrt(limit - 1 - dr * dr)
+        window = windows.get(w)
+        if window is None:
+            window = count[:, reach + w + 1:reach + w + 1 + cols] > count[:, reach - w:
+                                                                           reach - w + cols]
+            windows[w] = window
+        blocked |= window[reach + dr:reach + dr + rows]
+    return ~blocked
 
 
 @dataclass(frozen=True)
@@ -105,24 +147,23 @@ def shortcut(found: Reach | None, start: Point, route: list[Point]
     sr, sc = swept.index(*start)
     pts = np.asarray(route, dtype=float)
     vr, vc = swept.indices(pts[:, 0], pts[:, 1])
+    # Every join offset at once, one row each in the order (row, then column offset) in
+    # which the first of equal totals wins.
+    rr = vr[None, :] + _JOIN_ROWS[:, None]
+    cc = vc[None, :] + _JOIN_COLS[:, None]
+    ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+    node = np.where(ok, index[np.where(ok, rr, 0), np.where(ok, cc, 0)], -1)
+    there = np.where(node >= 0, dist[node], np.inf)
+    hop = np.hypot(swept.x0 + (cc + 0.5) * swept.cell - pts[:, 0],
+                   swept.y0 + (rr + 0.5) * swept.cell - pts[:, 1])
+    total = there * swept.cell + hop + rest
+    ks = np.argmin(total, axis=1)
+    firsts = total[np.arange(len(ks)), ks]
     best: tuple[float, int, int] | None = None
-    for dr in range(-JOIN_CELLS, JOIN_CELLS + 1):
-        for dc in range(-JOIN_CELLS, JOIN_CELLS + 1):
-            rr, cc = vr + dr, vc + dc
-            ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-            node = np.full(len(pts), -1, dtype=np.int64)
-            node[ok] = index[rr[ok], cc[ok]]
-            ok = node >= 0
-            if not ok.any():
-                continue
-            there = np.full(len(pts), np.inf)
-            there[ok] = dist[node[ok]]
-            hop = np.hypot(swept.x0 + (cc + 0.5) * swept.cell - pts[:, 0],
-                           swept.y0 + (rr + 0.5) * swept.cell - pts[:, 1])
-            total = there * swept.cell + hop + rest
-            k = int(np.argmin(total))
-            if math.isfinite(total[k]) and (best is None or total[k] < best[0]):
-                best = (float(total[k]), k, int(node[k]))
+    o = int(np.argmin(firsts))
+    if math.isfinite(firsts[o]):
+        k = int(ks[o])
+        best = (float(firsts[o]), k, int(node[o, k]))
     if best is None or best[0] >= plain:
         return plain, route
     length, join, at = best
@@ -171,30 +212,39 @@ def search_mask(mask: BoolGrid, start: tuple[int, int], factor: np.ndarray | Non
     """Dijkstra over the mask's cells from start: the index of each cell, the rows and
     columns of the indexed cells, distances, predecessors. A step costs its length in
     cells, times the mean of factor (a grid like mask) at its two ends when given."""
-    rows, cols = mask.shape
     index = np.full(mask.shape, -1, dtype=np.int64)
-    flat = np.flatnonzero(mask)
-    index.ravel()[flat] = np.arange(flat.size)
-    r = flat // cols
-    c = flat % cols
-    src: list[np.ndarray] = []
-    dst: list[np.ndarray] = []
-    weight: list[np.ndarray] = []
-    for dr, dc, w in STEPS:
-        rr, cc = r + dr, c + dc
-        ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-        to = np.full(flat.size, -1, dtype=np.int64)
-        to[ok] = index[rr[ok], cc[ok]]
-        keep = to >= 0
-        src.append(np.arange(flat.size)[keep])
-        dst.append(to[keep])
-        if factor is None:
-            weight.append(np.full(int(keep.sum()), w))
-        else:
-            ends = factor.ravel()[flat]
-            weight.append(w * 0.5 * (ends[keep] + ends[to[keep]]))
-    graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))),
-                       shape=(flat.size, flat.size))
+    # Only the box round the mask's cells is read (numbering its cells row by row is
+    # numbering them row by row in the whole grid).
+    used_rows, used_cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    r0, c0 = (int(used_rows[0]), int(used_cols[0])) if used_rows.size else (0, 0)
+    r1, c1 = (int(used_rows[-1]) + 1, int(used_cols[-1]) + 1) if used_rows.size else (0, 0)
+    cols = c1 - c0
+    flat = np.flatnonzero(mask[r0:r1, c0:c1])
+    r = flat // cols if cols else flat
+    c = flat % cols if cols else flat
+    # Each cell's neighbours as indices (-1 off the mask), read from the box's index with
+    # a border of -1 round it; the steps in row-major order of the cells they lead to, so
+    # that each row of the graph comes out sorted, as the CSR graph holds it.
+    border = np.full((r1 - r0 + 2, cols + 2), -1, dtype=np.int32)
+    at = ((r + 1) * (cols + 2) + (c + 1)).astype(np.int32)
+    border.ravel()[at] = np.arange(flat.size, dtype=np.int32)
+    index[r0:r1, c0:c1] = border[1:-1, 1:-1]
+    steps = np.asarray([dr * (cols + 2) + dc for dr, dc, _ in _ROW_MAJOR], dtype=np.int32)
+    to = border.ravel()[at[:, None] + steps[None, :]]
+    r = r + r0
+    c = c + c0
+    # The edges in row-major order of (cell, step): each cell's neighbours sorted.
+    edge = np.flatnonzero(to >= 0)
+    src = edge // len(steps)
+    near = to.ravel()[edge]
+    if factor is None:
+        weights = _ROW_MAJOR_WEIGHTS[edge % len(steps)]
+    else:
+        ends = factor[r, c]
+        weights = _ROW_MAJOR_HALF_WEIGHTS[edge % len(steps)] * (ends[src] + ends[near])
+    indptr = np.zeros(flat.size + 1, dtype=np.int32)
+    np.cumsum(np.bincount(src, minlength=flat.size), out=indptr[1:])
+    graph = csr_matrix((weights, near, indptr), shape=(flat.size, flat.size))
     dist, pred = dijkstra(graph, indices=int(index[start]), return_predecessors=True)
     return index, r, c, dist, pred
 

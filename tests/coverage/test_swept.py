@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-from btheta_daemon.coverage.swept import SweptMap
+from itertools import pairwise
+
+import numpy as np
+import numpy.typing as npt
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from btheta_daemon.coverage.swept import RIM_MARGIN, SweptMap
 
 D = 0.34
 
@@ -31,3 +38,62 @@ def test_disc_swept_needs_every_cell_of_the_disc() -> None:
     swept.sweep(0.0, 0.25, 1.0, 0.25)
     assert swept.disc_swept(0.5, 0.25, D / 2)
     assert not swept.disc_swept(100.0, 0.0, D / 2)
+
+
+def _one_capsule(swept: SweptMap, x0: float, y0: float, x1: float, y1: float
+                 ) -> npt.NDArray[np.bool_]:
+    """The capsule test one segment at a time over the whole raster, written plainly."""
+    rows, cols = swept.grid.shape
+    px = (swept.x0 + (np.arange(cols) + 0.5) * swept.cell - x0)[None, :]
+    py = (swept.y0 + (np.arange(rows) + 0.5) * swept.cell - y0)[:, None]
+    ax, ay = x1 - x0, y1 - y0
+    length2 = ax * ax + ay * ay
+    scale = 1.0 / length2 if length2 > 0.0 else 0.0
+    u = np.clip((px * ax + py * ay) * scale, 0.0, 1.0)
+    dx, dy = px - u * ax, py - u * ay
+    limit = swept.radius - RIM_MARGIN
+    inside: npt.NDArray[np.bool_] = dx * dx + dy * dy <= limit * limit
+    return inside
+
+
+
+_coord = st.floats(min_value=-3.0, max_value=3.0, allow_nan=False)
+# Ends on cell centres and edges, where rounding ties are likeliest.
+_snapped = st.integers(min_value=-120, max_value=120).map(lambda k: k * D / 20)
+_move = st.tuples(st.one_of(_coord, _snapped), st.one_of(_coord, _snapped),
+                  st.sampled_from(["free", "same x", "same y", "still"]), st.booleans())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(_move, min_size=1, max_size=30))
+def test_deferred_sweeps_mark_exactly_what_the_plain_capsule_test_does(
+        moves: list[tuple[float, float, str, bool]]) -> None:
+    """Sweeps are marked in batches when the raster is next read; whenever it is read, it
+    holds exactly the cells the plain capsule test of some sweep so far holds (all inside
+    the first raster here, which never grows)."""
+    swept = SweptMap(D)
+    expected = np.zeros_like(swept.grid)
+    x, y = 0.0, 0.0
+    for nx, ny, kind, read in moves:
+        nx, ny = {"free": (nx, ny), "same x": (x, ny), "same y": (nx, y),
+                  "still": (x, y)}[kind]
+        swept.sweep(x, y, nx, ny)
+        expected |= _one_capsule(swept, x, y, nx, ny)
+        if read:
+            assert (swept.grid == expected).all()
+        x, y = nx, ny
+    assert swept.grid.shape == expected.shape
+    assert (swept.grid == expected).all()
+
+
+def test_sweeps_pending_when_the_raster_grows_are_marked_on_the_raster_they_were_made_on(
+        ) -> None:
+    deferred, at_once = SweptMap(D), SweptMap(D)
+    path = [(0.0, 0.0), (0.37, 0.11), (0.37, 1.3), (-0.2, 1.3), (9.0, -7.5), (9.1, -7.4)]
+    for (x0, y0), (x1, y1) in pairwise(path):
+        deferred.sweep(x0, y0, x1, y1)
+        at_once.sweep(x0, y0, x1, y1)
+        assert at_once.grid.shape
+    assert deferred.grid.shape == at_once.grid.shape == (640, 640)
+    assert (deferred.grid == at_once.grid).all()
+    assert deferred.is_swept(9.05, -7.45) and deferred.is_swept(0.2, 0.05)

@@ -5,8 +5,27 @@ from __future__ import annotations
 import math
 from itertools import pairwise
 
+import numpy as np
+import numpy.typing as npt
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
 from btheta_daemon.coverage.swept import SweptMap
-from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_back
+from btheta_daemon.coverage.swept_route import (
+    JOIN_CELLS,
+    STEPS,
+    Reach,
+    clear_cells,
+    reach,
+    room_limit,
+    search_mask,
+    shortcut,
+    strict_mask,
+    way_back,
+)
 
 D = 0.34
 R = D / 2
@@ -71,3 +90,123 @@ def test_the_way_back_from_a_wall_contact_leaves_the_route_over_swept_floor() ->
     assert way[0] == route[0]
     assert way[-1] == route[-1]
     assert _length(here, way) < _length(here, route) - 2.0
+
+
+def _edt_mask(crop: npt.NDArray[np.bool_], room: float, cell: float) -> npt.NDArray[np.bool_]:
+    """The clearance test by a Euclidean distance transform (the crop padded unswept)."""
+    clear = ndimage.distance_transform_edt(np.pad(crop, 1))[1:-1, 1:-1] * cell
+    out: npt.NDArray[np.bool_] = clear >= room
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(min_value=1, max_value=40), st.integers(min_value=1, max_value=40),
+       st.floats(min_value=0.0, max_value=0.4), st.integers(min_value=0, max_value=2**32 - 1),
+       st.sampled_from([0.034, 0.017, 0.05, 0.0340001]),
+       st.floats(min_value=0.5, max_value=1.0))
+def test_clear_cells_is_the_distance_transform_test(rows: int, cols: int, radius: float,
+                                                    seed: int, cell: float,
+                                                    density: float) -> None:
+    crop = np.random.default_rng(seed).random((rows, cols)) < density
+    room = radius + cell
+    limit = room_limit(room, cell)
+    assert math.sqrt(limit) * cell >= room
+    assert limit == 0 or math.sqrt(limit - 1) * cell < room
+    assert (clear_cells(crop, limit) == _edt_mask(crop, room, cell)).all()
+
+
+def _plain_search(mask: npt.NDArray[np.bool_], start: tuple[int, int],
+                  factor: np.ndarray | None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The search over a graph built edge list by edge list (COO, converted by scipy)."""
+    rows, cols = mask.shape
+    index = np.full(mask.shape, -1, dtype=np.int64)
+    flat = np.flatnonzero(mask)
+    index.ravel()[flat] = np.arange(flat.size)
+    r, c = flat // cols, flat % cols
+    src, dst, weight = [], [], []
+    for dr, dc, w in STEPS:
+        rr, cc = r + dr, c + dc
+        ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+        to = np.full(flat.size, -1, dtype=np.int64)
+        to[ok] = index[rr[ok], cc[ok]]
+        keep = to >= 0
+        src.append(np.arange(flat.size)[keep])
+        dst.append(to[keep])
+        if factor is None:
+            weight.append(np.full(int(keep.sum()), w))
+        else:
+            ends = factor.ravel()[flat]
+            weight.append(w * 0.5 * (ends[keep] + ends[to[keep]]))
+    graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))),
+                       shape=(flat.size, flat.size))
+    dist, pred = dijkstra(graph, indices=int(index[start]), return_predecessors=True)
+    return index, r, c, dist, pred
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(min_value=1, max_value=30), st.integers(min_value=1, max_value=30),
+       st.integers(min_value=0, max_value=2**32 - 1), st.booleans())
+def test_search_mask_matches_the_search_over_an_edge_list_graph(
+        rows: int, cols: int, seed: int, weighted: bool) -> None:
+    """Same distances and the same predecessors (ties included: the grid's are many)."""
+    rng = np.random.default_rng(seed)
+    mask = rng.random((rows, cols)) < 0.8
+    start = (int(rng.integers(rows)), int(rng.integers(cols)))
+    mask[start] = True
+    factor = 1.0 + 2.0 * rng.integers(0, 4, size=mask.shape) / 3.0 if weighted else None
+    for got, want in zip(search_mask(mask, start, factor), _plain_search(mask, start, factor),
+                         strict=True):
+        assert got.shape == want.shape
+        assert (got == want).all()
+
+
+def _plain_join(found: Reach, route: list[tuple[float, float]], rest: np.ndarray
+                ) -> tuple[float, int, int] | None:
+    """shortcut's join, one offset at a time: (total, route vertex, mask node)."""
+    swept = found.swept
+    rows, cols = found.mask.shape
+    pts = np.asarray(route, dtype=float)
+    vr, vc = swept.indices(pts[:, 0], pts[:, 1])
+    best: tuple[float, int, int] | None = None
+    for dr in range(-JOIN_CELLS, JOIN_CELLS + 1):
+        for dc in range(-JOIN_CELLS, JOIN_CELLS + 1):
+            rr, cc = vr + dr, vc + dc
+            ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+            node = np.full(len(pts), -1, dtype=np.int64)
+            node[ok] = found.index[rr[ok], cc[ok]]
+            ok = node >= 0
+            there = np.full(len(pts), np.inf)
+            there[ok] = found.dist[node[ok]]
+            hop = np.hypot(swept.x0 + (cc + 0.5) * swept.cell - pts[:, 0],
+                           swept.y0 + (rr + 0.5) * swept.cell - pts[:, 1])
+            total = there * swept.cell + hop + rest
+            k = int(np.argmin(total))
+            if math.isfinite(total[k]) and (best is None or total[k] < best[0]):
+                best = (float(total[k]), k, int(node[k]))
+    return best
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_the_join_is_the_first_best_of_the_offsets_tried_one_by_one(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    swept = SweptMap(D)
+    _open_floor(swept, 2.0, 2.0)
+    # Vertices on cell centres and edges too, where offsets tie.
+    route = [(float(x), float(y)) for x, y in
+             np.round(rng.uniform(-0.5, 2.5, size=(int(rng.integers(1, 12)), 2)) / 0.017)
+             * 0.017]
+    start = (1.0, 1.0)
+    found = reach(swept, strict_mask(swept, R), start)
+    assert found is not None
+    rest = np.cumsum([0.0, *(math.dist(a, b) for a, b in pairwise(route))])
+    rest = rest[-1] - rest
+    best = _plain_join(found, route, rest)
+    length, way = shortcut(found, start, route)
+    plain = math.dist(start, route[0]) + float(rest[0])
+    if best is None or best[0] >= plain:
+        assert (length, way) == (plain, route)
+    else:
+        assert length == best[0]
+        assert way[-(len(route) - best[1]):] == route[best[1]:]
