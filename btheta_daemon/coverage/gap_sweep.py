@@ -54,6 +54,9 @@ ENTERED_SHARE = 0.1
 # raster cell is d^2 / 100; a paper-sized map is some 3500 cells of M, so one raster cell is
 # about 3e-6 of the area while a diameter is about 1e-3 of a typical path.
 GAP_TRIP_DIAMETERS_PER_CELL = 8.0
+# Metres beyond a distance limit by which two bounding boxes must lie apart before the
+# points in them are taken to lie beyond the limit without measuring (against rounding).
+BOX_SLACK = 1e-9
 
 
 class GapSweep:
@@ -64,6 +67,10 @@ class GapSweep:
         self._sides: SideCache = {}
         self._arrays: dict[int, np.ndarray] = {}
         self._trees: dict[int, cKDTree] = {}
+        self._boxes: dict[int, tuple[float, float, float, float]] = {}
+        # _nearest_cell's answers for the tree of reachable cells they were found in.
+        self._cells_tree: cKDTree | None = None
+        self._nearest: dict[tuple[int, float], tuple[float, int]] = {}
         # The way back from a large patch's cover to the cell it was entered from, driven
         # only when another patch needs the robot back on M: after the last one it stays.
         self._home: list[Callable[[], Behaviour[object]]] = []
@@ -87,6 +94,14 @@ class GapSweep:
         if known is None:
             known = np.asarray(points, dtype=float)
             self._arrays[id(points)] = known
+        return known
+
+    def _box(self, points: list[tuple[float, float]]) -> tuple[float, float, float, float]:
+        """A boundary path's bounding box, found once."""
+        known = self._boxes.get(id(points))
+        if known is None:
+            known = _box(self._array(points))
+            self._boxes[id(points)] = known
         return known
 
     def run(self, here: Cell) -> Behaviour[Cell]:
@@ -249,8 +264,16 @@ class GapSweep:
         walks: list[tuple[list[tuple[float, float]], BoundaryMode | None]] = [*robot.loops]
         walks += [(points, None) for points in robot.boundary_paths]
         gap_tree = cKDTree(gap.points)
+        gap_box = _box(gap.points)
+        size = robot.m.cell_size
         for points, mode in walks:
             pts = self._array(points)
+            path_box = self._box(points)
+            # (Farther than a cell from the path's box, or the gap's box farther than that
+            # from it, is farther than a cell from every vertex: the tests below fail.)
+            if _box_gap(path_box, (start[0], start[1], start[0], start[1])) > size + BOX_SLACK \
+                    or _box_gap(path_box, gap_box) > size + BOX_SLACK:
+                continue
             to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
             u = int(np.argmin(to_cell))
             if to_cell[u] > robot.m.cell_size:
@@ -329,10 +352,16 @@ class GapSweep:
         m = self.planner.robot.m
         if tree is None or len(gap.points) == 0:
             return None
+        limit = GAP_ANCHOR_CELLS * m.cell_size
+        # The nearest pair from the gap's side first (the same distances; the cells' tree
+        # is built already): most gaps lie beyond the limit of every cell.
+        nearest = tree.query(gap.points, k=1, distance_upper_bound=limit + 2 * BOX_SLACK)[0]
+        if float(np.min(nearest)) > limit + BOX_SLACK:
+            return None
         gap_tree = cKDTree(gap.points)
         dist, idx = gap_tree.query(tree.data, k=1)
         k = int(np.argmin(dist))
-        if dist[k] > GAP_ANCHOR_CELLS * m.cell_size:
+        if dist[k] > limit:
             return None
         point = (float(gap.points[idx[k], 0]), float(gap.points[idx[k], 1]))
         return reach[k], Gap(point, gap.cells, gap.points)
@@ -353,19 +382,37 @@ class GapSweep:
         size = robot.m.cell_size
         if tree is None or len(gap.points) == 0:
             return None
+        gap_box = _box(gap.points)
         for points in robot.boundary_paths:
+            if _box_gap(self._box(points), gap_box) > size + BOX_SLACK:
+                # No vertex within a cell of the gap (the test below fails).
+                continue
             to_path = self._tree(points).query(gap.points, k=1, distance_upper_bound=size)[0]
             k = int(np.argmin(to_path))
             if to_path[k] > size:
                 continue
-            to_cell, cell_idx = tree.query(self._array(points), k=1,
-                                           distance_upper_bound=size)
-            u = int(np.argmin(to_cell))
-            if to_cell[u] > size:
+            to_cell, cell = self._nearest_cell(points, tree, size)
+            if to_cell > size:
                 continue
             point = (float(gap.points[k, 0]), float(gap.points[k, 1]))
-            return reach[int(cell_idx[u])], Gap(point, gap.cells, gap.points)
+            return reach[cell], Gap(point, gap.cells, gap.points)
         return None
+
+    def _nearest_cell(self, points: list[tuple[float, float]], tree: cKDTree, size: float
+                      ) -> tuple[float, int]:
+        """The distance from the path's first vertex nearest to a cell of tree (within
+        size) to that cell, and the cell's index in the tree: kept while the tree is the
+        same (one pass over the gaps asks it for each)."""
+        if tree is not self._cells_tree:
+            self._cells_tree = tree
+            self._nearest = {}
+        known = self._nearest.get((id(points), size))
+        if known is None:
+            to_cell, cell_idx = tree.query(self._array(points), k=1, distance_upper_bound=size)
+            u = int(np.argmin(to_cell))
+            known = (float(to_cell[u]), int(cell_idx[u]))
+            self._nearest[(id(points), size)] = known
+        return known
 
 
 
@@ -385,6 +432,19 @@ def _until(points: list[tuple[float, float]], near: np.ndarray, start: int, way:
             return []
         k %= n
     return out
+
+
+def _box(points: np.ndarray) -> tuple[float, float, float, float]:
+    """The bounding box (x min, y min, x max, y max) of points (rows x, y)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def _box_gap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]
+             ) -> float:
+    """The larger of the x and y gaps between two boxes (0 where they overlap): no point
+    of one lies nearer than that to a point of the other."""
+    return max(a[0] - b[2], b[0] - a[2], a[1] - b[3], b[1] - a[3], 0.0)
 
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:

@@ -25,6 +25,10 @@ RIM_MARGIN = 1e-9
 # Sweeps deferred at most before they are marked (they are marked in batches, which costs
 # a few microseconds a sweep instead of some fifty one by one).
 PENDING_SWEEPS = 512
+# Box sides (raster cells) up to which deferred sweeps are marked together, padded to the
+# side; a sweep is some 11 cells across (the disc) plus its length. Larger boxes (lanes)
+# are marked one by one.
+BATCH_SIDES = (13, 24, 48)
 
 # A deferred sweep: its box's first row and column, rows and columns, the segment's ends.
 _Pending = tuple[int, int, int, int, float, float, float, float]
@@ -110,24 +114,61 @@ class SweptMap:
             self._mark_pending()
 
     def _mark_pending(self) -> None:
-        """Mark the deferred sweeps, one batch per box shape."""
+        """Mark the deferred sweeps: those with small boxes together (padded to one box
+        size per batch), the others one by one."""
         pending = self._pending
         if not pending:
             return
         self._pending = []
-        shapes: dict[tuple[int, int], list[_Pending]] = {}
+        batches: dict[int, list[_Pending]] = {}
         for item in pending:
-            shapes.setdefault((item[2], item[3]), []).append(item)
+            side = next((b for b in BATCH_SIDES if item[2] <= b and item[3] <= b), 0)
+            if side:
+                batches.setdefault(side, []).append(item)
+            else:
+                self._mark_one(item)
+        for items in batches.values():
+            if len(items) == 1:
+                self._mark_one(items[0])
+            else:
+                self._mark_batch(items)
+
+    def _mark_one(self, item: _Pending) -> None:
+        row0, col0, h, w, x0, y0, x1, y1 = item
         xs, ys = self._centres()
-        for (h, w), items in shapes.items():
-            boxes = np.asarray([item[:2] for item in items], dtype=np.int64)
-            ends = np.asarray([item[4:] for item in items], dtype=float)
-            rows_at = boxes[:, :1] + np.arange(h)
-            cols_at = boxes[:, 1:] + np.arange(w)
-            inside = _capsules(xs[cols_at], ys[rows_at], ends, self.radius - RIM_MARGIN)
-            shape = (len(items), h, w)
-            self._grid[np.broadcast_to(rows_at[:, :, None], shape)[inside],
-                       np.broadcast_to(cols_at[:, None, :], shape)[inside]] = True
+        # Offsets from the segment's start, broadcast row (y) against column (x).
+        px = xs[col0:col0 + w] - x0
+        py = ys[row0:row0 + h] - y0
+        ax, ay = x1 - x0, y1 - y0
+        length2 = ax * ax + ay * ay
+        # A segment of length 0 is a disc: u = 0.
+        scale = 1.0 / length2 if length2 > 0.0 else 0.0
+        limit = self.radius - RIM_MARGIN
+        if ax == 0.0 or ay == 0.0:
+            inside = _axis_capsule(px, py, ax, ay, scale, limit)
+        else:
+            inside = _capsule(px, py, ax, ay, scale, limit)
+        window = self._grid[row0:row0 + h, col0:col0 + w]
+        np.logical_or(window, inside, out=window)
+
+    def _mark_batch(self, items: list[_Pending]) -> None:
+        """Mark sweeps together over boxes padded to the largest of theirs (the padding
+        left out): each cell is tested exactly as `_mark_one` tests it."""
+        xs, ys = self._centres()
+        table = np.asarray(items, dtype=float)
+        first = table[:, :2].astype(np.int64)
+        sizes = table[:, 2:4].astype(np.int64)
+        h, w = int(sizes[:, 0].max()), int(sizes[:, 1].max())
+        rows_at = first[:, :1] + np.arange(h)
+        cols_at = first[:, 1:] + np.arange(w)
+        inside = _capsules(xs[np.minimum(cols_at, xs.size - 1)],
+                           ys[np.minimum(rows_at, ys.size - 1)], table[:, 4:],
+                           self.radius - RIM_MARGIN)
+        inside &= (np.arange(h) < sizes[:, :1])[:, :, None]
+        inside &= (np.arange(w) < sizes[:, 1:])[:, None, :]
+        shape = inside.shape
+        self._grid[np.broadcast_to(rows_at[:, :, None], shape)[inside],
+                   np.broadcast_to(cols_at[:, None, :], shape)[inside]] = True
 
     def _centres(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The planner-frame x of every raster column's centre and y of every row's, as
@@ -142,19 +183,32 @@ class SweptMap:
             self._centres_key = key
         return self._xs, self._ys
 
+    def _pending_within(self, r0: int, c0: int, r1: int, c1: int) -> bool:
+        """Whether a deferred sweep's box meets rows r0..r1, columns c0..c1 (no other
+        deferred sweep can mark a cell there)."""
+        return any(row0 <= r1 and r0 < row0 + h and col0 <= c1 and c0 < col0 + w
+                   for row0, col0, h, w, *_ in self._pending)
+
     def is_swept(self, x: float, y: float) -> bool:
         row, col = self.index(x, y)
-        rows, cols = self.grid.shape
-        return 0 <= row < rows and 0 <= col < cols and bool(self.grid[row, col])
+        rows, cols = self._grid.shape
+        if not (0 <= row < rows and 0 <= col < cols):
+            return False
+        # Sweeps only ever mark cells: a cell marked already needs no pending sweep.
+        if not self._grid[row, col] and self._pending_within(row, col, row, col):
+            self._mark_pending()
+        return bool(self._grid[row, col])
 
     def square_swept(self, cx: float, cy: float, half: float) -> bool:
         """True when every raster cell centred inside the square is swept."""
         r0, c0 = self.index(cx - half + 0.5 * self.cell, cy - half + 0.5 * self.cell)
         r1, c1 = self.index(cx + half - 0.5 * self.cell, cy + half - 0.5 * self.cell)
-        rows, cols = self.grid.shape
+        rows, cols = self._grid.shape
         if r0 < 0 or c0 < 0 or r1 >= rows or c1 >= cols:
             return False
-        return bool(self.grid[r0:r1 + 1, c0:c1 + 1].all())
+        if not self._grid[r0:r1 + 1, c0:c1 + 1].all() and self._pending_within(r0, c0, r1, c1):
+            self._mark_pending()
+        return bool(self._grid[r0:r1 + 1, c0:c1 + 1].all())
 
     def disc_swept(self, cx: float, cy: float, radius: float) -> bool:
         """True when every raster cell centred within radius plus one raster cell of the
@@ -165,17 +219,21 @@ class SweptMap:
         reach = radius + self.cell
         r0, c0 = self.index(cx - reach, cy - reach)
         r1, c1 = self.index(cx + reach, cy + reach)
-        rows, cols = self.grid.shape
+        rows, cols = self._grid.shape
         if r0 < 0 or c0 < 0 or r1 >= rows or c1 >= cols:
             return False
-        ys = self.y0 + (np.arange(r0, r1 + 1) + 0.5) * self.cell - cy
-        xs = self.x0 + (np.arange(c0, c1 + 1) + 0.5) * self.cell - cx
+        centres_x, centres_y = self._centres()
+        ys = centres_y[r0:r1 + 1] - cy
+        xs = centres_x[c0:c1 + 1] - cx
         near = ys[:, None] ** 2 + xs[None, :] ** 2 <= reach * reach
-        return bool(self.grid[r0:r1 + 1, c0:c1 + 1][near].all())
+        if not self._grid[r0:r1 + 1, c0:c1 + 1][near].all() and self._pending_within(
+                r0, c0, r1, c1):
+            self._mark_pending()
+        return bool(self._grid[r0:r1 + 1, c0:c1 + 1][near].all())
 
     def fill_polygon(self, points: list[tuple[float, float]]) -> BoolGrid:
         """The raster cells whose centres lie inside the closed polygon (even-odd rule)."""
-        mask = np.zeros_like(self.grid)
+        mask = np.zeros_like(self._grid)
         r0, c0, inside = self.fill_polygon_box(points)
         mask[r0:r0 + inside.shape[0], c0:c0 + inside.shape[1]] = inside
         return mask
@@ -191,7 +249,7 @@ class SweptMap:
         pts = np.asarray(points, dtype=float)
         xa, ya = pts[:, 0], pts[:, 1]
         xb, yb = np.roll(xa, -1), np.roll(ya, -1)
-        rows, cols = self.grid.shape
+        rows, cols = self._grid.shape
         r0 = max(self.index(0.0, float(ya.min()))[0], 0)
         r1 = min(self.index(0.0, float(ya.max()))[0], rows - 1)
         b0 = max(self.index(float(xa.min()), 0.0)[1], 0)
@@ -243,4 +301,39 @@ def _capsules(xs: npt.NDArray[np.float64], ys: npt.NDArray[np.float64],
     dy *= dy
     dx += dy
     inside: npt.NDArray[np.bool_] = dx <= limit * limit
+    return inside
+
+
+def _capsule(px: npt.NDArray[np.float64], py: npt.NDArray[np.float64], ax: float, ay: float,
+             scale: float, limit: float) -> BoolGrid:
+    """`_capsules` for one segment (rows py against columns px)."""
+    u = np.add.outer(py * ay, px * ax)
+    u *= scale
+    np.maximum(u, 0.0, out=u)
+    np.minimum(u, 1.0, out=u)
+    dx = u * ax
+    np.subtract(px, dx, out=dx)
+    u *= ay
+    dy = np.subtract(py[:, None], u, out=u)
+    dx *= dx
+    dy *= dy
+    dx += dy
+    inside: BoolGrid = dx <= limit * limit
+    return inside
+
+
+def _axis_capsule(px: npt.NDArray[np.float64], py: npt.NDArray[np.float64], ax: float,
+                  ay: float, scale: float, limit: float) -> BoolGrid:
+    """`_capsule` for a segment along a raster axis (ax or ay zero, or both): u then
+    depends on one axis only, and the other offset is the point's own (the zero term adds
+    or subtracts a zero, which can only change the sign of a zero, never a square)."""
+    if ay == 0.0:
+        u = np.clip(px * ax * scale, 0.0, 1.0)
+        across = px - u * ax
+        dx2, dy2 = across * across, py * py
+    else:
+        u = np.clip(py * ay * scale, 0.0, 1.0)
+        along = py - u * ay
+        dx2, dy2 = px * px, along * along
+    inside: BoolGrid = np.add.outer(dy2, dx2) <= limit * limit
     return inside

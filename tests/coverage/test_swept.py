@@ -97,3 +97,33 @@ def test_sweeps_pending_when_the_raster_grows_are_marked_on_the_raster_they_were
     assert deferred.grid.shape == at_once.grid.shape == (640, 640)
     assert (deferred.grid == at_once.grid).all()
     assert deferred.is_swept(9.05, -7.45) and deferred.is_swept(0.2, 0.05)
+
+
+_query = st.tuples(st.one_of(_coord, _snapped), st.one_of(_coord, _snapped),
+                   st.sampled_from(["point", "square", "disc"]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(_move, _query), min_size=1, max_size=30))
+def test_queries_between_sweeps_answer_as_if_every_sweep_were_marked_at_once(
+        steps: list[tuple[tuple[float, float, str, bool], tuple[float, float, str]]]) -> None:
+    """is_swept, square_swept and disc_swept answer from the marked cells where pending
+    sweeps cannot change the answer; the answers are those of a raster read (so marked)
+    after every sweep."""
+    deferred, marked = SweptMap(D), SweptMap(D)
+    x, y = 0.0, 0.0
+    for (nx, ny, kind, _), (qx, qy, query) in steps:
+        nx, ny = {"free": (nx, ny), "same x": (x, ny), "same y": (nx, y),
+                  "still": (x, y)}[kind]
+        deferred.sweep(x, y, nx, ny)
+        marked.sweep(x, y, nx, ny)
+        assert marked.grid.shape
+        for q in (nx, ny), (qx, qy):
+            if query == "point":
+                assert deferred.is_swept(*q) == marked.is_swept(*q)
+            elif query == "square":
+                assert deferred.square_swept(*q, D / 2) == marked.square_swept(*q, D / 2)
+            else:
+                assert deferred.disc_swept(*q, D / 4) == marked.disc_swept(*q, D / 4)
+        x, y = nx, ny
+    assert (deferred.grid == marked.grid).all()
