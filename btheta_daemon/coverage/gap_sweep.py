@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from functools import partial
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -27,10 +27,12 @@ from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
-from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
+from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
 
 if TYPE_CHECKING:
     from btheta_daemon.coverage.planner import BThetaPlanner
+
+_T = TypeVar("_T")
 
 # A gap is visited from a covered cell at most this many cells away from it.
 GAP_ANCHOR_CELLS = 3
@@ -57,6 +59,8 @@ GAP_TRIP_DIAMETERS_PER_CELL = 8.0
 # Metres beyond a distance limit by which two bounding boxes must lie apart before the
 # points in them are taken to lie beyond the limit without measuring (against rounding).
 BOX_SLACK = 1e-9
+# Gaps whose k-d trees are kept (the largest patches are found again on every pass).
+GAP_TREES_KEPT = 8
 
 
 class GapSweep:
@@ -68,9 +72,12 @@ class GapSweep:
         self._arrays: dict[int, np.ndarray] = {}
         self._trees: dict[int, cKDTree] = {}
         self._boxes: dict[int, tuple[float, float, float, float]] = {}
+        self._lengths: dict[int, list[float]] = {}
         # _nearest_cell's answers for the tree of reachable cells they were found in.
         self._cells_tree: cKDTree | None = None
+        self._cells_bounds = (0.0, 0.0, 0.0, 0.0)
         self._nearest: dict[tuple[int, float], tuple[float, int]] = {}
+        self._gap_trees: list[tuple[tuple[tuple[int, ...], int], np.ndarray, cKDTree]] = []
         # The way back from a large patch's cover to the cell it was entered from, driven
         # only when another patch needs the robot back on M: after the last one it stays.
         self._home: list[Callable[[], Behaviour[object]]] = []
@@ -102,6 +109,16 @@ class GapSweep:
         if known is None:
             known = _box(self._array(points))
             self._boxes[id(points)] = known
+        return known
+
+    def _segments(self, points: list[tuple[float, float]]) -> list[float]:
+        """A boundary path's segment lengths, math.dist(points[i], points[i + 1]) (the
+        last to the first point at the end), found once."""
+        known = self._lengths.get(id(points))
+        if known is None:
+            known = [math.dist(a, b) for a, b in zip(points, [*points[1:], *points[:1]],
+                                                    strict=True)]
+            self._lengths[id(points)] = known
         return known
 
     def run(self, here: Cell) -> Behaviour[Cell]:
@@ -286,10 +303,15 @@ class GapSweep:
             near = to_gap <= max(float(np.min(to_gap)), ROUTE_ARRIVE_CELLS * robot.m.cell_size)
             best: WayIn | None = None
             for step in (1, -1):
-                way = _until(points, near, u, step, mode is not None)
-                if not way:
+                count = _until_count(near, u, step, mode is not None)
+                if not count:
                     continue
-                length = way_length(start, way)
+                way = _run(points, u, step, count)
+                # way_length(start, way), its sum in the same order, from the path's own
+                # segment lengths.
+                length = sum([math.dist(start, way[0]),
+                              *_run(self._segments(points), u if step == 1 else u - 1, step,
+                                    count - 1)])
                 if best is None or length < best.length:
                     # Backwards round a loop the obstacle is on the other side.
                     best = WayIn(length, list(way), mode if step == 1 or mode is None
@@ -353,12 +375,17 @@ class GapSweep:
         if tree is None or len(gap.points) == 0:
             return None
         limit = GAP_ANCHOR_CELLS * m.cell_size
-        # The nearest pair from the gap's side first (the same distances; the cells' tree
-        # is built already): most gaps lie beyond the limit of every cell.
-        nearest = tree.query(gap.points, k=1, distance_upper_bound=limit + 2 * BOX_SLACK)[0]
-        if float(np.min(nearest)) > limit + BOX_SLACK:
+        # Most gaps lie beyond the limit of every cell: seen from the boxes, or from the
+        # gap's side (the same distances; the cells' tree is built already) when the gap
+        # has fewer points than there are cells.
+        if _box_gap(self._cells_box(tree), _box(gap.points)) > limit + BOX_SLACK:
             return None
-        gap_tree = cKDTree(gap.points)
+        if len(gap.points) <= tree.n:
+            nearest = tree.query(gap.points, k=1,
+                                 distance_upper_bound=limit + 2 * BOX_SLACK)[0]
+            if float(np.min(nearest)) > limit + BOX_SLACK:
+                return None
+        gap_tree = self._gap_tree(gap.points)
         dist, idx = gap_tree.query(tree.data, k=1)
         k = int(np.argmin(dist))
         if dist[k] > limit:
@@ -398,14 +425,31 @@ class GapSweep:
             return reach[cell], Gap(point, gap.cells, gap.points)
         return None
 
+    def _cells_box(self, tree: cKDTree) -> tuple[float, float, float, float]:
+        """The bounding box of the reachable cells' centres in tree (kept with the tree)."""
+        if tree is not self._cells_tree:
+            self._cells_tree = tree
+            self._nearest = {}
+            self._cells_bounds = _box(tree.data)
+        return self._cells_bounds
+
+    def _gap_tree(self, points: np.ndarray) -> cKDTree:
+        """A k-d tree of a gap's points; the last few are kept, since a patch is found
+        again (the same points) on each pass until it is visited."""
+        key = (points.shape, hash(points.tobytes()))
+        for known_key, known_points, known in self._gap_trees:
+            if known_key == key and np.array_equal(known_points, points):
+                return known
+        tree = cKDTree(points)
+        self._gap_trees = [(key, points.copy(), tree), *self._gap_trees[:GAP_TREES_KEPT - 1]]
+        return tree
+
     def _nearest_cell(self, points: list[tuple[float, float]], tree: cKDTree, size: float
                       ) -> tuple[float, int]:
         """The distance from the path's first vertex nearest to a cell of tree (within
         size) to that cell, and the cell's index in the tree: kept while the tree is the
         same (one pass over the gaps asks it for each)."""
-        if tree is not self._cells_tree:
-            self._cells_tree = tree
-            self._nearest = {}
+        self._cells_box(tree)
         known = self._nearest.get((id(points), size))
         if known is None:
             to_cell, cell_idx = tree.query(self._array(points), k=1, distance_upper_bound=size)
@@ -420,18 +464,32 @@ def _until(points: list[tuple[float, float]], near: np.ndarray, start: int, way:
            cyclic: bool) -> list[tuple[float, float]]:
     """The path's vertices from start, going way (+1 or -1), up to the first near one (all
     of them to the path's end when none is; an open path does not wrap round)."""
-    out = []
-    n = len(points)
-    k = start
-    for _ in range(n):
-        out.append(points[k])
-        if near[k]:
-            return out
-        k += way
-        if not cyclic and not 0 <= k < n:
-            return []
-        k %= n
-    return out
+    return _run(points, start, way, _until_count(near, start, way, cyclic))
+
+
+def _until_count(near: np.ndarray, start: int, way: int, cyclic: bool) -> int:
+    """How many vertices `_until` takes (0: none, an open path ran off its end)."""
+    n = len(near)
+    if cyclic:
+        hits = np.flatnonzero(near[(start + way * np.arange(n)) % n])
+        return int(hits[0]) + 1 if hits.size else n
+    hits = np.flatnonzero(near[start:] if way == 1 else near[start::-1])
+    return int(hits[0]) + 1 if hits.size else 0
+
+
+def _run(items: list[_T], start: int, way: int, count: int) -> list[_T]:
+    """count items from start (its index taken round the list), going way (+1 or -1)."""
+    n = len(items)
+    if count <= 0:
+        return []
+    start %= n
+    if way == 1:
+        if start + count <= n:
+            return items[start:start + count]
+        return items[start:] + items[:start + count - n]
+    if count <= start + 1:
+        return items[start - count + 1:start + 1][::-1]
+    return items[start::-1] + items[n - (count - start - 1):][::-1]
 
 
 def _box(points: np.ndarray) -> tuple[float, float, float, float]:

@@ -12,12 +12,14 @@ vertices are trusted in the passage (a raster path there would have no margin le
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
+import numpy.typing as npt
 from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -34,6 +36,7 @@ STEPS: tuple[tuple[int, int, float], ...] = (
 )
 # STEPS in row-major order of the cells they lead to, with their lengths and half those.
 _ROW_MAJOR = sorted(STEPS)
+assert len(_ROW_MAJOR) == 8
 _ROW_MAJOR_WEIGHTS = np.asarray([w for _, _, w in _ROW_MAJOR])
 _ROW_MAJOR_HALF_WEIGHTS = np.asarray([w * 0.5 for _, _, w in _ROW_MAJOR])
 # A way over the mask joins a route vertex from a mask cell at most this many raster cells
@@ -235,13 +238,14 @@ def search_mask(mask: BoolGrid, start: tuple[int, int], factor: np.ndarray | Non
     c = c + c0
     # The edges in row-major order of (cell, step): each cell's neighbours sorted.
     edge = np.flatnonzero(to >= 0)
-    src = edge // len(steps)
+    # Eight steps: a cell's edges are edge >> 3, the step edge & 7.
+    src = edge >> 3
     near = to.ravel()[edge]
     if factor is None:
-        weights = _ROW_MAJOR_WEIGHTS[edge % len(steps)]
+        weights = _ROW_MAJOR_WEIGHTS[edge & 7]
     else:
         ends = factor[r, c]
-        weights = _ROW_MAJOR_HALF_WEIGHTS[edge % len(steps)] * (ends[src] + ends[near])
+        weights = _ROW_MAJOR_HALF_WEIGHTS[edge & 7] * (ends[src] + ends[near])
     indptr = np.zeros(flat.size + 1, dtype=np.int32)
     np.cumsum(np.bincount(src, minlength=flat.size), out=indptr[1:])
     graph = csr_matrix((weights, near, indptr), shape=(flat.size, flat.size))
@@ -284,9 +288,21 @@ def pull_tight(points: list[Point], visible: Callable[[int, int], bool]) -> list
 def _sight(swept: SweptMap, mask: BoolGrid, a: Point, b: Point) -> bool:
     """Whether every sample of the segment a-b lies on the mask."""
     n = max(1, math.ceil(math.dist(a, b) / swept.cell * SAMPLES_PER_CELL))
-    t = np.linspace(0.0, 1.0, n + 1)
-    r, c = swept.indices(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+    t = _unit_steps(n)
+    r = np.floor((a[1] + t * (b[1] - a[1]) - swept.y0) / swept.cell).astype(np.int64)
+    c = np.floor((a[0] + t * (b[0] - a[0]) - swept.x0) / swept.cell).astype(np.int64)
     rows, cols = mask.shape
-    if r.min() < 0 or c.min() < 0 or r.max() >= rows or c.max() >= cols:
+    # The samples' rows and columns run monotonically from the first to the last (each
+    # step of the computation is monotonic), so those two bound them all.
+    if min(r[0], r[-1]) < 0 or min(c[0], c[-1]) < 0 or max(r[0], r[-1]) >= rows or \
+            max(c[0], c[-1]) >= cols:
         return False
     return bool(mask[r, c].all())
+
+
+@functools.lru_cache(maxsize=256)
+def _unit_steps(n: int) -> npt.NDArray[np.float64]:
+    """np.linspace(0, 1, n + 1), made once per n (read only)."""
+    t = np.linspace(0.0, 1.0, n + 1)
+    t.flags.writeable = False
+    return t
