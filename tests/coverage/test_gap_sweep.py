@@ -1,13 +1,24 @@
-"""The gap sweep's bounding-box test (a path is skipped without measuring when its box lies
-beyond the limit from the gap's)."""
+"""The gap sweep's helpers: the bounding-box test (a path is skipped without measuring when
+its box lies beyond the limit from the gap's) and the run of a path's vertices a way in
+along it takes, with its length."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from btheta_daemon.coverage.gap_sweep import _box, _box_gap
+from btheta_daemon.coverage.gap_sweep import (
+    GapSweep,
+    _box,
+    _box_gap,
+    _run,
+    _until,
+    _until_count,
+)
+from btheta_daemon.coverage.swept_route import way_length
 
 
 @settings(max_examples=50, deadline=None)
@@ -25,3 +36,43 @@ def test_no_two_points_lie_nearer_than_their_boxes_gap(seed: int) -> None:
     assert gap == 0.0 or any(math_gap == gap for math_gap in (
         float(a[:, 0].min() - b[:, 0].max()), float(b[:, 0].min() - a[:, 0].max()),
         float(a[:, 1].min() - b[:, 1].max()), float(b[:, 1].min() - a[:, 1].max())))
+
+
+def _plain_until(points: list[tuple[float, float]], near: list[bool], start: int, way: int,
+                 cyclic: bool) -> list[tuple[float, float]]:
+    """Vertex by vertex from start until a near one (an open path may run off its end)."""
+    out = []
+    n = len(points)
+    k = start
+    for _ in range(n):
+        out.append(points[k])
+        if near[k]:
+            return out
+        k += way
+        if not cyclic and not 0 <= k < n:
+            return []
+        k %= n
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_a_way_in_is_the_run_of_vertices_to_the_first_near_one(data: st.DataObject) -> None:
+    points = data.draw(st.lists(st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
+                                min_size=1, max_size=25))
+    near = data.draw(st.lists(st.booleans(), min_size=len(points), max_size=len(points)))
+    start = data.draw(st.integers(0, len(points) - 1))
+    way = data.draw(st.sampled_from([1, -1]))
+    cyclic = data.draw(st.booleans())
+    count = _until_count(np.asarray(near), start, way, cyclic)
+    want = _plain_until(points, near, start, way, cyclic)
+    assert _run(points, start, way, count) == want
+    assert _until(points, np.asarray(near), start, way, cyclic) == want
+    if want:
+        # Its length from the path's segment lengths, summed as way_length sums it.
+        sweep = GapSweep.__new__(GapSweep)
+        sweep._lengths = {}
+        home = data.draw(st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)))
+        segments = _run(sweep._segments(points), start if way == 1 else start - 1, way,
+                        count - 1)
+        assert sum([math.dist(home, want[0]), *segments]) == way_length(home, want)
