@@ -32,6 +32,8 @@ BATCH_SIDES = (13, 24, 48)
 
 # A deferred sweep: its box's first row and column, rows and columns, the segment's ends.
 _Pending = tuple[int, int, int, int, float, float, float, float]
+# The box of no pending sweep (first row and column above the last).
+_NO_BOX = (1 << 62, 1 << 62, -(1 << 62), -(1 << 62))
 
 
 class SweptMap:
@@ -45,6 +47,8 @@ class SweptMap:
         # Sweeps not yet marked: (first row, first column, rows, columns) of the box and
         # the segment's ends.
         self._pending: list[_Pending] = []
+        # The rows and columns (first, first, last, last) all pending boxes lie in.
+        self._pending_box = _NO_BOX
         # Planner-frame position of the lower-left corner of raster cell [0, 0].
         self.x0 = -n / 2 * self.cell
         self.y0 = -n / 2 * self.cell
@@ -110,6 +114,8 @@ class SweptMap:
             row0, col0 = self.index(xmin, ymin)
             row1, col1 = self.index(xmax, ymax)
         self._pending.append((row0, col0, row1 - row0 + 1, col1 - col0 + 1, x0, y0, x1, y1))
+        b = self._pending_box
+        self._pending_box = (min(b[0], row0), min(b[1], col0), max(b[2], row1), max(b[3], col1))
         if len(self._pending) >= PENDING_SWEEPS:
             self._mark_pending()
 
@@ -120,6 +126,7 @@ class SweptMap:
         if not pending:
             return
         self._pending = []
+        self._pending_box = _NO_BOX
         batches: dict[int, list[_Pending]] = {}
         for item in pending:
             side = next((b for b in BATCH_SIDES if item[2] <= b and item[3] <= b), 0)
@@ -186,6 +193,9 @@ class SweptMap:
     def _pending_within(self, r0: int, c0: int, r1: int, c1: int) -> bool:
         """Whether a deferred sweep's box meets rows r0..r1, columns c0..c1 (no other
         deferred sweep can mark a cell there)."""
+        b = self._pending_box
+        if b[0] > r1 or r0 > b[2] or b[1] > c1 or c0 > b[3]:
+            return False
         return any(row0 <= r1 and r0 < row0 + h and col0 <= c1 and c0 < col0 + w
                    for row0, col0, h, w, *_ in self._pending)
 

@@ -16,7 +16,6 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from itertools import pairwise
 
 import numpy as np
 import numpy.typing as npt
@@ -139,7 +138,7 @@ def shortcut(found: Reach | None, start: Point, route: list[Point]
     """The route (points after start, each a centre the robot has driven through) joined
     as late as pays off by a way over the mask from start: the join vertex minimises the
     way there plus the route's rest. Returns the new route and its length (metres)."""
-    rest = np.cumsum([0.0, *(math.dist(a, b) for a, b in pairwise(route))])
+    rest = np.cumsum([0.0, *map(math.dist, route[:-1], route[1:])])
     rest = rest[-1] - rest
     plain = math.dist(start, route[0]) + float(rest[0])
     if found is None:
@@ -207,7 +206,8 @@ def way_back(swept: SweptMap, radius: float, here: Point, route: list[Point]) ->
 
 def way_length(start: Point, route: list[Point]) -> float:
     """Length (metres) of the polyline from start through route."""
-    return sum(math.dist(a, b) for a, b in pairwise([start, *route]))
+    # (The pairs mapped, not unpacked one by one: the same sum, in the same order.)
+    return sum(map(math.dist, [start, *route[:-1]], route))
 
 
 def search_mask(mask: BoolGrid, start: tuple[int, int], factor: np.ndarray | None = None
