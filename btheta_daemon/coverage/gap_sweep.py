@@ -27,7 +27,7 @@ from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
-from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask
+from btheta_daemon.coverage.swept_route import Reach, reach, shortcut, strict_mask
 
 if TYPE_CHECKING:
     from btheta_daemon.coverage.planner import BThetaPlanner
@@ -61,6 +61,11 @@ GAP_TRIP_DIAMETERS_PER_CELL = 8.0
 BOX_SLACK = 1e-9
 # Gaps whose k-d trees are kept (the largest patches are found again on every pass).
 GAP_TREES_KEPT = 8
+# Searches over swept floor kept (each some megabytes): visits from one cell alternate
+# between a few masks.
+SEARCHES_KEPT = 3
+# Shortcuts kept (a few ways in per search).
+SHORTCUTS_KEPT = 8
 
 
 class GapSweep:
@@ -78,6 +83,11 @@ class GapSweep:
         self._cells_bounds = (0.0, 0.0, 0.0, 0.0)
         self._nearest: dict[tuple[int, float], tuple[float, int]] = {}
         self._gap_trees: list[tuple[tuple[tuple[int, ...], int], np.ndarray, cKDTree]] = []
+        # The last searches over swept floor: where from, over what mask, the answer.
+        self._searches: list[tuple[tuple[object, ...], np.ndarray, Reach | None]] = []
+        self._shortcuts: list[tuple[Reach | None, tuple[float, float],
+                                    list[tuple[float, float]],
+                                    tuple[float, list[tuple[float, float]]]]] = []
         # The way back from a large patch's cover to the cell it was entered from, driven
         # only when another patch needs the robot back on M: after the last one it stays.
         self._home: list[Callable[[], Behaviour[object]]] = []
@@ -325,11 +335,38 @@ class GapSweep:
         if longest > 0.0:
             # Onto each route over floor already swept, as late as pays off (a way over
             # the mask longer than the longest route cannot pay off: search no further).
-            mask = strict_mask(robot.swept, robot.params.radius, start, longest)
-            found = reach(robot.swept, mask, start)
-            routes = [WayIn(*shortcut(found, start, r.points), r.side) for r in routes]
+            found = self._reach_over_swept(start, longest)
+            routes = [WayIn(*self._shortcut(found, start, r.points), r.side) for r in routes]
         routes.sort(key=lambda r: r.length)
         return routes
+
+    def _reach_over_swept(self, start: tuple[float, float], within: float) -> Reach | None:
+        """reach over strict_mask(swept, radius, start, within): a recent search again
+        when it was from the same point over the same mask (a patch's visits often start
+        from one cell, and the mask holds all the swept floor of the building however far
+        the box beyond it reaches)."""
+        robot = self.planner.robot
+        swept = robot.swept
+        mask = strict_mask(swept, robot.params.radius, start, within)
+        key = (start, swept.x0, swept.y0, swept.cell)
+        for known_key, known_mask, known in self._searches:
+            if known_key == key and np.array_equal(known_mask, mask):
+                return known
+        found = reach(swept, mask, start)
+        self._searches = [(key, mask, found), *self._searches[:SEARCHES_KEPT - 1]]
+        return found
+
+    def _shortcut(self, found: Reach | None, start: tuple[float, float],
+                  route: list[tuple[float, float]]) -> tuple[float, list[tuple[float, float]]]:
+        """shortcut(found, start, route), a recent answer again for the same search, start
+        and route (a search kept by _reach_over_swept is asked for the same ways in)."""
+        for known_found, known_start, known_route, known in self._shortcuts:
+            if known_found is found and known_start == start and known_route == route:
+                return known[0], list(known[1])
+        answer = shortcut(found, start, route)
+        self._shortcuts = [(found, start, list(route), (answer[0], list(answer[1]))),
+                           *self._shortcuts[:SHORTCUTS_KEPT - 1]]
+        return answer
 
     def _cover_on_new_grid(self) -> Behaviour[None]:
         """B-Theta* on a grid anchored at the robot's position, the floor already swept

@@ -54,13 +54,7 @@ def strict_mask(swept: SweptMap, radius: float, around: Point | None = None,
     floor (so holds no obstacle); only those within `within` metres (in row and column)
     of `around` when given (the rest of the raster is left out, which saves the work)."""
     grid = swept.grid
-    rows, cols = grid.shape
-    r0, c0, r1, c1 = 0, 0, rows, cols
-    if around is not None and math.isfinite(within):
-        span = math.ceil(within / swept.cell)
-        ar, ac = swept.index(*around)
-        r0, c0 = max(ar - span, 0), max(ac - span, 0)
-        r1, c1 = min(ar + span + 1, rows), min(ac + span + 1, cols)
+    r0, c0, r1, c1 = strict_box(swept, around, within)
     mask: BoolGrid = np.zeros_like(grid)
     if r0 >= r1 or c0 >= c1:
         return mask
@@ -68,6 +62,19 @@ def strict_mask(swept: SweptMap, radius: float, around: Point | None = None,
     mask[r0:r1, c0:c1] = clear_cells(grid[r0:r1, c0:c1], room_limit(radius + swept.cell,
                                                                      swept.cell))
     return mask
+
+
+def strict_box(swept: SweptMap, around: Point | None = None, within: float = math.inf
+               ) -> tuple[int, int, int, int]:
+    """The raster rows and columns (first, first, end, end) strict_mask reads and sets;
+    the mask is False beyond them."""
+    rows, cols = swept.grid.shape
+    if around is None or not math.isfinite(within):
+        return 0, 0, rows, cols
+    span = math.ceil(within / swept.cell)
+    ar, ac = swept.index(*around)
+    return (max(ar - span, 0), max(ac - span, 0), min(ar + span + 1, rows),
+            min(ac + span + 1, cols))
 
 
 def room_limit(room: float, cell: float) -> int:

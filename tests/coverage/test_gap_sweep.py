@@ -5,6 +5,7 @@ along it takes, with its length."""
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 from hypothesis import given, settings
@@ -18,7 +19,8 @@ from btheta_daemon.coverage.gap_sweep import (
     _until,
     _until_count,
 )
-from btheta_daemon.coverage.swept_route import way_length
+from btheta_daemon.coverage.swept import SweptMap
+from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
 
 
 @settings(max_examples=50, deadline=None)
@@ -76,3 +78,34 @@ def test_a_way_in_is_the_run_of_vertices_to_the_first_near_one(data: st.DataObje
         segments = _run(sweep._segments(points), start if way == 1 else start - 1, way,
                         count - 1)
         assert sum([math.dist(home, want[0]), *segments]) == way_length(home, want)
+
+
+def _floor(swept: SweptMap, width: float, height: float) -> None:
+    y = 0.0
+    while y <= height:
+        swept.sweep(0.0, y, width, y)
+        y += 0.17
+
+
+def test_a_search_over_swept_floor_is_reused_only_for_the_same_start_and_mask() -> None:
+    swept = SweptMap(0.34)
+    _floor(swept, 2.0, 2.0)
+    planner = SimpleNamespace(robot=SimpleNamespace(swept=swept,
+                                                    params=SimpleNamespace(radius=0.17)))
+    sweep = GapSweep(planner)  # type: ignore[arg-type]
+    start = (1.0, 1.0)
+    first = sweep._reach_over_swept(start, 3.0)
+    # A larger box holds the same swept floor: the same mask, the same search.
+    assert sweep._reach_over_swept(start, 4.0) is first
+    assert sweep._reach_over_swept((1.0, 0.9), 3.0) is not first
+    route = [(0.0, 0.0), (0.0, 2.0), (2.0, 2.0), (2.0, 0.3)]
+    assert sweep._shortcut(first, start, route) == shortcut(first, start, route)
+    assert sweep._shortcut(first, start, route) == shortcut(first, start, route)
+    # More floor swept: a new mask, a new search, its answer as found afresh.
+    _floor(swept, 4.0, 2.0)
+    again = sweep._reach_over_swept(start, 3.0)
+    assert again is not first and again is not None and first is not None
+    fresh = reach(swept, strict_mask(swept, 0.17, start, 3.0), start)
+    assert fresh is not None
+    assert (again.dist == fresh.dist).all() and (again.pred == fresh.pred).all()
+    assert sweep._shortcut(again, start, route) == shortcut(fresh, start, route)
