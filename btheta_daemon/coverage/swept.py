@@ -205,8 +205,11 @@ class SweptMap:
         if not (0 <= row < rows and 0 <= col < cols):
             return False
         # Sweeps only ever mark cells: a cell marked already needs no pending sweep.
-        if not self._grid[row, col] and self._pending_within(row, col, row, col):
-            self._mark_pending()
+        if self._grid[row, col]:
+            return True
+        if not self._pending_within(row, col, row, col):
+            return False
+        self._mark_pending()
         return bool(self._grid[row, col])
 
     def square_swept(self, cx: float, cy: float, half: float) -> bool:
@@ -216,8 +219,11 @@ class SweptMap:
         rows, cols = self._grid.shape
         if r0 < 0 or c0 < 0 or r1 >= rows or c1 >= cols:
             return False
-        if not self._grid[r0:r1 + 1, c0:c1 + 1].all() and self._pending_within(r0, c0, r1, c1):
-            self._mark_pending()
+        if self._grid[r0:r1 + 1, c0:c1 + 1].all():
+            return True
+        if not self._pending_within(r0, c0, r1, c1):
+            return False
+        self._mark_pending()
         return bool(self._grid[r0:r1 + 1, c0:c1 + 1].all())
 
     def disc_swept(self, cx: float, cy: float, radius: float) -> bool:
@@ -236,9 +242,11 @@ class SweptMap:
         ys = centres_y[r0:r1 + 1] - cy
         xs = centres_x[c0:c1 + 1] - cx
         near = ys[:, None] ** 2 + xs[None, :] ** 2 <= reach * reach
-        if not self._grid[r0:r1 + 1, c0:c1 + 1][near].all() and self._pending_within(
-                r0, c0, r1, c1):
-            self._mark_pending()
+        if self._grid[r0:r1 + 1, c0:c1 + 1][near].all():
+            return True
+        if not self._pending_within(r0, c0, r1, c1):
+            return False
+        self._mark_pending()
         return bool(self._grid[r0:r1 + 1, c0:c1 + 1][near].all())
 
     def fill_polygon(self, points: list[tuple[float, float]]) -> BoolGrid:

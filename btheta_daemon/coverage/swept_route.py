@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -191,14 +190,16 @@ def way_back(swept: SweptMap, radius: float, here: Point, route: list[Point]) ->
         return route
     mask = strict_mask(swept, radius, here, way_length(here, route))
     rows, cols = mask.shape
-    width = 2 * JOIN_CELLS + 1
-    beside = ndimage.binary_dilation(mask, structure=np.ones((width, width), dtype=bool))
     for i, (x, y) in enumerate(route[:-1]):
         vr, vc = swept.index(x, y)
-        if not (0 <= vr < rows and 0 <= vc < cols) or not beside[vr, vc]:
+        if not (0 <= vr < rows and 0 <= vc < cols):
             continue
+        # The mask within JOIN_CELLS rows and columns of the vertex (the mask dilated by
+        # that square, read at the vertex alone).
         window = mask[max(vr - JOIN_CELLS, 0):vr + JOIN_CELLS + 1,
                       max(vc - JOIN_CELLS, 0):vc + JOIN_CELLS + 1]
+        if not window.any():
+            continue
         wr, wc = np.nonzero(window)
         cells = [(int(a) + max(vr - JOIN_CELLS, 0), int(b) + max(vc - JOIN_CELLS, 0))
                  for a, b in zip(wr, wc, strict=True)]

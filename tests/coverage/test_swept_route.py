@@ -210,3 +210,40 @@ def test_the_join_is_the_first_best_of_the_offsets_tried_one_by_one(seed: int) -
     else:
         assert length == best[0]
         assert way[-(len(route) - best[1]):] == route[best[1]:]
+
+
+def _plain_way_back(swept: SweptMap, radius: float, here: tuple[float, float],
+                    route: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """way_back with the mask dilated over the whole raster first."""
+    if len(route) < 2:
+        return route
+    mask = strict_mask(swept, radius, here, _length(here, route))
+    rows, cols = mask.shape
+    width = 2 * JOIN_CELLS + 1
+    beside = ndimage.binary_dilation(mask, structure=np.ones((width, width), dtype=bool))
+    for i, (x, y) in enumerate(route[:-1]):
+        vr, vc = swept.index(x, y)
+        if not (0 <= vr < rows and 0 <= vc < cols) or not beside[vr, vc]:
+            continue
+        r0, c0 = max(vr - JOIN_CELLS, 0), max(vc - JOIN_CELLS, 0)
+        wr, wc = np.nonzero(mask[r0:vr + JOIN_CELLS + 1, c0:vc + JOIN_CELLS + 1])
+        cells = [(int(a) + r0, int(b) + c0) for a, b in zip(wr, wc, strict=True)]
+        leave = swept.centre(*min(cells, key=lambda rc: math.dist(swept.centre(*rc), (x, y))))
+        rest = route[i + 1:]
+        length, tail = shortcut(reach(swept, mask, leave), leave, rest)
+        if length >= _length(route[i], rest) - 1e-9:
+            return route
+        return [*route[:i + 1], leave, *tail]
+    return route
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_the_way_back_leaves_where_the_dilated_mask_says(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    swept = SweptMap(D)
+    width, height = rng.uniform(1.0, 3.0, 2)
+    _open_floor(swept, float(width), float(height))
+    route = [(float(x), float(y)) for x, y in rng.uniform(-0.5, 3.5, (int(rng.integers(1, 20)), 2))]
+    here = (float(rng.uniform(0.0, width)), float(rng.uniform(0.0, height)))
+    assert way_back(swept, R, here, route) == _plain_way_back(swept, R, here, route)
