@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterable
 
 from btheta_daemon.coverage.model_m import (
     DIRECTION_NAMES,
+    DIRECTIONS,
     Cell,
     ModelM,
     direction_heading,
@@ -25,6 +26,12 @@ SIGMA_TERMS: tuple[tuple[str, str], ...] = (
     ("E", "NE"), ("E", "SE"), ("W", "NW"), ("W", "SW"),
     ("N", "NE"), ("N", "NW"), ("S", "SW"), ("S", "SE"),
 )
+
+# The neighbour offsets in the order of DIRECTION_NAMES, and SIGMA_TERMS as indices into it.
+_OFFSETS: tuple[Cell, ...] = tuple(DIRECTIONS[name] for name in DIRECTION_NAMES)
+_SIGMA_INDICES: tuple[tuple[int, int], ...] = tuple(
+    (DIRECTION_NAMES.index(side), DIRECTION_NAMES.index(corner))
+    for side, corner in SIGMA_TERMS)
 
 # Section 3.3.2, after eq. 13: at the starting point the robot leaves N or S; when N is
 # blocked it takes the first free of NE, E, SE, NW, W, SW, when S is blocked the first free
@@ -57,6 +64,8 @@ def backtracking_list(model: ModelM, cells: Iterable[Cell] | None = None) -> lis
     from then on: blocked positions stay blocked (covered cells stay covered, obstacles
     stay known), so its Sigma stays 0."""
     source = model.order if cells is None else cells
+    if not model.has_prior:
+        return _plain_backtracking_list(model, source)
     out = []
     for cell in source:
         if cell in model.settled or cell not in model.covered:
@@ -65,6 +74,24 @@ def backtracking_list(model: ModelM, cells: Iterable[Cell] | None = None) -> lis
         if all(blocked.values()):
             model.settled.add(cell)
         elif any(not blocked[side] and blocked[corner] for side, corner in SIGMA_TERMS):
+            out.append(cell)
+    return out
+
+
+def _plain_backtracking_list(model: ModelM, source: Iterable[Cell]) -> list[Cell]:
+    """backtracking_list on a grid without a prior: blocked is then only membership of
+    the blocked or covered sets, asked here directly (the same answers, no side effects)."""
+    out = []
+    settled, covered, obstacles = model.settled, model.covered, model.blocked
+    for cell in source:
+        if cell in settled or cell not in covered:
+            continue
+        x, y = cell
+        blocked = [(x + dx, y + dy) in obstacles or (x + dx, y + dy) in covered
+                   for dx, dy in _OFFSETS]
+        if all(blocked):
+            settled.add(cell)
+        elif any(not blocked[side] and blocked[corner] for side, corner in _SIGMA_INDICES):
             out.append(cell)
     return out
 

@@ -16,6 +16,7 @@ from functools import partial
 from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from btheta_daemon.coverage.actions import Bumped
@@ -543,15 +544,12 @@ def _box_gap(a: tuple[float, float, float, float], b: tuple[float, float, float,
 
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:
-    """The cells of M 8-connected to start through M."""
-    seen = {start}
-    todo = [start]
-    while todo:
-        i, j = todo.pop()
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                nb = (i + di, j + dj)
-                if nb not in seen and nb in model.covered:
-                    seen.add(nb)
-                    todo.append(nb)
-    return seen
+    """The cells of M 8-connected to start through M (start itself included)."""
+    cells = np.asarray([start, *model.covered], dtype=np.int64)
+    lo = cells.min(axis=0)
+    shape = cells.max(axis=0) - lo + 1
+    grid = np.zeros((int(shape[0]), int(shape[1])), dtype=bool)
+    grid[cells[:, 0] - lo[0], cells[:, 1] - lo[1]] = True
+    labels, _ = ndimage.label(grid, structure=np.ones((3, 3), dtype=bool))
+    ii, jj = np.nonzero(labels == labels[start[0] - lo[0], start[1] - lo[1]])
+    return set(zip((ii + lo[0]).tolist(), (jj + lo[1]).tolist(), strict=True))

@@ -96,11 +96,22 @@ class ModelM:
         return known
 
     def is_covered(self, cell: Cell) -> bool:
-        return cell in self.covered or self._swept_before(cell)
+        if cell in self.covered:
+            return True
+        return self._prior is not None and self._swept_before(cell)
 
     def is_blocked(self, cell: Cell) -> bool:
         """A blocked position of Algorithm 2 as far as memory tells: covered or obstacle."""
-        return cell in self.blocked or self.is_covered(cell)
+        # is_covered inlined: the boustrophedon asks this of every neighbour at every step.
+        if cell in self.blocked or cell in self.covered:
+            return True
+        return self._prior is not None and self._swept_before(cell)
+
+    @property
+    def has_prior(self) -> bool:
+        """Whether cells may count as covered by a sweep before the grid existed (then
+        asking about a cell fixes its answer: see _swept_before)."""
+        return self._prior is not None
 
     def has_obstacle(self, cell: Cell) -> bool:
         """True when the robot found this cell blocked by an obstacle (not merely covered)."""

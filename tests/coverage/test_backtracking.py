@@ -151,3 +151,28 @@ def test_list_matches_eq_7_while_cells_settle(covered: set[tuple[int, int]],
     for cell in sorted(later):
         m.add(cell)
     assert backtracking_list(m) == [c for c in m.order if sigma(m, c) >= 1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sets(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=40),
+       st.sets(st.tuples(st.integers(-1, 7), st.integers(-1, 7)), max_size=20),
+       st.sets(st.tuples(st.integers(-1, 7), st.integers(-1, 7)), max_size=10))
+def test_the_list_is_the_same_on_a_grid_with_a_prior_that_claims_nothing(
+        covered: set[tuple[int, int]], blocked: set[tuple[int, int]],
+        later: set[tuple[int, int]]) -> None:
+    """Without a prior the list is read off the sets directly; a prior answering False
+    everywhere leaves the same M, and the list (and the settled cells) must agree."""
+    plain, asked = ModelM(0.34), ModelM(0.34, prior=lambda centre, half: False)
+    assert not plain.has_prior and asked.has_prior
+    for m in plain, asked:
+        for cell in sorted(covered):
+            m.add(cell)
+        for cell in sorted(blocked):
+            m.mark_blocked(cell)
+    assert backtracking_list(plain) == backtracking_list(asked)
+    assert plain.settled == asked.settled
+    for m in plain, asked:
+        for cell in sorted(later):
+            m.add(cell)
+    assert backtracking_list(plain) == backtracking_list(asked)
+    assert plain.settled == asked.settled

@@ -15,10 +15,12 @@ from btheta_daemon.coverage.gap_sweep import (
     GapSweep,
     _box,
     _box_gap,
+    _reachable,
     _run,
     _until,
     _until_count,
 )
+from btheta_daemon.coverage.model_m import ModelM
 from btheta_daemon.coverage.swept import SweptMap
 from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
 
@@ -109,3 +111,28 @@ def test_a_search_over_swept_floor_is_reused_only_for_the_same_start_and_mask() 
     assert fresh is not None
     assert (again.dist == fresh.dist).all() and (again.pred == fresh.pred).all()
     assert sweep._shortcut(again, start, route) == shortcut(fresh, start, route)
+
+
+def _plain_reachable(model: ModelM, start: tuple[int, int]) -> set[tuple[int, int]]:
+    seen = {start}
+    todo = [start]
+    while todo:
+        i, j = todo.pop()
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                nb = (i + di, j + dj)
+                if nb not in seen and nb in model.covered:
+                    seen.add(nb)
+                    todo.append(nb)
+    return seen
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sets(st.tuples(st.integers(-8, 8), st.integers(-6, 6)), max_size=80),
+       st.tuples(st.integers(-9, 9), st.integers(-7, 7)))
+def test_the_reachable_cells_are_the_8_connected_part_of_m_round_the_start(
+        covered: set[tuple[int, int]], start: tuple[int, int]) -> None:
+    model = ModelM(0.34)
+    for cell in sorted(covered):
+        model.add(cell)
+    assert _reachable(model, start) == _plain_reachable(model, start)
