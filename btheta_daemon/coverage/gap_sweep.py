@@ -306,7 +306,9 @@ class GapSweep:
             u = int(np.argmin(to_cell))
             if to_cell[u] > robot.m.cell_size:
                 continue
-            to_gap = gap_tree.query(pts, k=1)[0]
+            # Vertices farther than a cell from the gap count as infinitely far: only the
+            # nearer ones are read below (the least distance, and which are near).
+            to_gap = gap_tree.query(pts, k=1, distance_upper_bound=size + BOX_SLACK)[0]
             if float(np.min(to_gap)) > robot.m.cell_size:
                 continue
             # The way in ends at the first vertex, either way round, that is about as close
