@@ -425,12 +425,22 @@ class GapSweep:
                                  distance_upper_bound=limit + 2 * BOX_SLACK)[0]
             if float(np.min(nearest)) > limit + BOX_SLACK:
                 return None
-        gap_tree = self._gap_tree(gap.points)
-        dist, idx = gap_tree.query(tree.data, k=1)
-        k = int(np.argmin(dist))
-        if dist[k] > limit:
+        # Only a cell within the limit of the gap's box can be the nearest within the
+        # limit: the others are left out (in order, so the first nearest stays first).
+        x0, y0, x1, y1 = _box(gap.points)
+        cells = tree.data
+        near = np.flatnonzero(np.maximum.reduce([x0 - cells[:, 0], cells[:, 0] - x1,
+                                                 y0 - cells[:, 1], cells[:, 1] - y1])
+                              <= limit + BOX_SLACK)
+        if near.size == 0:
             return None
-        point = (float(gap.points[idx[k], 0]), float(gap.points[idx[k], 1]))
+        gap_tree = self._gap_tree(gap.points)
+        dist, idx = gap_tree.query(cells[near], k=1)
+        first = int(np.argmin(dist))
+        if dist[first] > limit:
+            return None
+        k = int(near[first])
+        point = (float(gap.points[idx[first], 0]), float(gap.points[idx[first], 1]))
         return reach[k], Gap(point, gap.cells, gap.points)
 
     def _near(self, cell: Cell, gap: Gap) -> bool:

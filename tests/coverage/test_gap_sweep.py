@@ -10,8 +10,10 @@ from types import SimpleNamespace
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial import cKDTree
 
 from btheta_daemon.coverage.gap_sweep import (
+    GAP_ANCHOR_CELLS,
     GapSweep,
     _box,
     _box_gap,
@@ -20,6 +22,7 @@ from btheta_daemon.coverage.gap_sweep import (
     _until,
     _until_count,
 )
+from btheta_daemon.coverage.gaps import Gap
 from btheta_daemon.coverage.model_m import ModelM
 from btheta_daemon.coverage.swept import SweptMap
 from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
@@ -136,3 +139,30 @@ def test_the_reachable_cells_are_the_8_connected_part_of_m_round_the_start(
     for cell in sorted(covered):
         model.add(cell)
     assert _reachable(model, start) == _plain_reachable(model, start)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32 - 1), st.booleans())
+def test_the_anchor_is_the_first_nearest_cell_over_all_cells(seed: int, snapped: bool
+                                                             ) -> None:
+    """Cells beyond the limit of the gap's box are left out of the search: the anchor is
+    still the first of the cells nearest to the gap (within the limit), aimed at the gap
+    point the whole search would aim at."""
+    rng = np.random.default_rng(seed)
+    size = 0.34
+    cells = np.round(rng.uniform(-5.0, 5.0, (int(rng.integers(1, 300)), 2)) / size) * size
+    points = rng.uniform(-6.0, 6.0, 2) + rng.uniform(-0.3, 0.3, (int(rng.integers(1, 40)), 2))
+    if snapped:
+        points = np.round(points / 0.034) * 0.034 + 0.017
+    reach_cells = [(i, -i) for i in range(len(cells))]
+    sweep = GapSweep(SimpleNamespace(robot=SimpleNamespace(  # type: ignore[arg-type]
+        m=SimpleNamespace(cell_size=size))))
+    got = sweep._anchor(Gap((0.0, 0.0), len(points), points), reach_cells, cKDTree(cells))
+    dist, idx = cKDTree(points).query(cells, k=1)
+    k = int(np.argmin(dist))
+    if dist[k] > GAP_ANCHOR_CELLS * size:
+        assert got is None
+    else:
+        assert got is not None
+        assert got[0] == reach_cells[k]
+        assert got[1].target == (float(points[idx[k], 0]), float(points[idx[k], 1]))
