@@ -13,9 +13,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from functools import partial
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from btheta_daemon.coverage.actions import Bumped
@@ -27,10 +28,12 @@ from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
-from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
+from btheta_daemon.coverage.swept_route import Reach, reach, shortcut, strict_mask
 
 if TYPE_CHECKING:
     from btheta_daemon.coverage.planner import BThetaPlanner
+
+_T = TypeVar("_T")
 
 # A gap is visited from a covered cell at most this many cells away from it.
 GAP_ANCHOR_CELLS = 3
@@ -54,6 +57,16 @@ ENTERED_SHARE = 0.1
 # raster cell is d^2 / 100; a paper-sized map is some 3500 cells of M, so one raster cell is
 # about 3e-6 of the area while a diameter is about 1e-3 of a typical path.
 GAP_TRIP_DIAMETERS_PER_CELL = 8.0
+# Metres beyond a distance limit by which two bounding boxes must lie apart before the
+# points in them are taken to lie beyond the limit without measuring (against rounding).
+BOX_SLACK = 1e-9
+# Gaps whose k-d trees are kept (the largest patches are found again on every pass).
+GAP_TREES_KEPT = 8
+# Searches over swept floor kept (each some megabytes): visits from one cell alternate
+# between a few masks.
+SEARCHES_KEPT = 3
+# Shortcuts kept (a few ways in per search).
+SHORTCUTS_KEPT = 8
 
 
 class GapSweep:
@@ -64,6 +77,18 @@ class GapSweep:
         self._sides: SideCache = {}
         self._arrays: dict[int, np.ndarray] = {}
         self._trees: dict[int, cKDTree] = {}
+        self._boxes: dict[int, tuple[float, float, float, float]] = {}
+        self._lengths: dict[int, list[float]] = {}
+        # _nearest_cell's answers for the tree of reachable cells they were found in.
+        self._cells_tree: cKDTree | None = None
+        self._cells_bounds = (0.0, 0.0, 0.0, 0.0)
+        self._nearest: dict[tuple[int, float], tuple[float, int]] = {}
+        self._gap_trees: list[tuple[tuple[tuple[int, ...], int], np.ndarray, cKDTree]] = []
+        # The last searches over swept floor: where from, over what mask, the answer.
+        self._searches: list[tuple[tuple[object, ...], np.ndarray, Reach | None]] = []
+        self._shortcuts: list[tuple[Reach | None, tuple[float, float],
+                                    list[tuple[float, float]],
+                                    tuple[float, list[tuple[float, float]]]]] = []
         # The way back from a large patch's cover to the cell it was entered from, driven
         # only when another patch needs the robot back on M: after the last one it stays.
         self._home: list[Callable[[], Behaviour[object]]] = []
@@ -87,6 +112,24 @@ class GapSweep:
         if known is None:
             known = np.asarray(points, dtype=float)
             self._arrays[id(points)] = known
+        return known
+
+    def _box(self, points: list[tuple[float, float]]) -> tuple[float, float, float, float]:
+        """A boundary path's bounding box, found once."""
+        known = self._boxes.get(id(points))
+        if known is None:
+            known = _box(self._array(points))
+            self._boxes[id(points)] = known
+        return known
+
+    def _segments(self, points: list[tuple[float, float]]) -> list[float]:
+        """A boundary path's segment lengths, math.dist(points[i], points[i + 1]) (the
+        last to the first point at the end), found once."""
+        known = self._lengths.get(id(points))
+        if known is None:
+            known = [math.dist(a, b) for a, b in zip(points, [*points[1:], *points[:1]],
+                                                    strict=True)]
+            self._lengths[id(points)] = known
         return known
 
     def run(self, here: Cell) -> Behaviour[Cell]:
@@ -249,13 +292,23 @@ class GapSweep:
         walks: list[tuple[list[tuple[float, float]], BoundaryMode | None]] = [*robot.loops]
         walks += [(points, None) for points in robot.boundary_paths]
         gap_tree = cKDTree(gap.points)
+        gap_box = _box(gap.points)
+        size = robot.m.cell_size
         for points, mode in walks:
             pts = self._array(points)
+            path_box = self._box(points)
+            # (Farther than a cell from the path's box, or the gap's box farther than that
+            # from it, is farther than a cell from every vertex: the tests below fail.)
+            if _box_gap(path_box, (start[0], start[1], start[0], start[1])) > size + BOX_SLACK \
+                    or _box_gap(path_box, gap_box) > size + BOX_SLACK:
+                continue
             to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
             u = int(np.argmin(to_cell))
             if to_cell[u] > robot.m.cell_size:
                 continue
-            to_gap = gap_tree.query(pts, k=1)[0]
+            # Vertices farther than a cell from the gap count as infinitely far: only the
+            # nearer ones are read below (the least distance, and which are near).
+            to_gap = gap_tree.query(pts, k=1, distance_upper_bound=size + BOX_SLACK)[0]
             if float(np.min(to_gap)) > robot.m.cell_size:
                 continue
             # The way in ends at the first vertex, either way round, that is about as close
@@ -263,10 +316,15 @@ class GapSweep:
             near = to_gap <= max(float(np.min(to_gap)), ROUTE_ARRIVE_CELLS * robot.m.cell_size)
             best: WayIn | None = None
             for step in (1, -1):
-                way = _until(points, near, u, step, mode is not None)
-                if not way:
+                count = _until_count(near, u, step, mode is not None)
+                if not count:
                     continue
-                length = way_length(start, way)
+                way = _run(points, u, step, count)
+                # way_length(start, way), its sum in the same order, from the path's own
+                # segment lengths.
+                length = sum([math.dist(start, way[0]),
+                              *_run(self._segments(points), u if step == 1 else u - 1, step,
+                                    count - 1)])
                 if best is None or length < best.length:
                     # Backwards round a loop the obstacle is on the other side.
                     best = WayIn(length, list(way), mode if step == 1 or mode is None
@@ -280,11 +338,38 @@ class GapSweep:
         if longest > 0.0:
             # Onto each route over floor already swept, as late as pays off (a way over
             # the mask longer than the longest route cannot pay off: search no further).
-            mask = strict_mask(robot.swept, robot.params.radius, start, longest)
-            found = reach(robot.swept, mask, start)
-            routes = [WayIn(*shortcut(found, start, r.points), r.side) for r in routes]
+            found = self._reach_over_swept(start, longest)
+            routes = [WayIn(*self._shortcut(found, start, r.points), r.side) for r in routes]
         routes.sort(key=lambda r: r.length)
         return routes
+
+    def _reach_over_swept(self, start: tuple[float, float], within: float) -> Reach | None:
+        """reach over strict_mask(swept, radius, start, within): a recent search again
+        when it was from the same point over the same mask (a patch's visits often start
+        from one cell, and the mask holds all the swept floor of the building however far
+        the box beyond it reaches)."""
+        robot = self.planner.robot
+        swept = robot.swept
+        mask = strict_mask(swept, robot.params.radius, start, within)
+        key = (start, swept.x0, swept.y0, swept.cell)
+        for known_key, known_mask, known in self._searches:
+            if known_key == key and np.array_equal(known_mask, mask):
+                return known
+        found = reach(swept, mask, start)
+        self._searches = [(key, mask, found), *self._searches[:SEARCHES_KEPT - 1]]
+        return found
+
+    def _shortcut(self, found: Reach | None, start: tuple[float, float],
+                  route: list[tuple[float, float]]) -> tuple[float, list[tuple[float, float]]]:
+        """shortcut(found, start, route), a recent answer again for the same search, start
+        and route (a search kept by _reach_over_swept is asked for the same ways in)."""
+        for known_found, known_start, known_route, known in self._shortcuts:
+            if known_found is found and known_start == start and known_route == route:
+                return known[0], list(known[1])
+        answer = shortcut(found, start, route)
+        self._shortcuts = [(found, start, list(route), (answer[0], list(answer[1]))),
+                           *self._shortcuts[:SHORTCUTS_KEPT - 1]]
+        return answer
 
     def _cover_on_new_grid(self) -> Behaviour[None]:
         """B-Theta* on a grid anchored at the robot's position, the floor already swept
@@ -329,12 +414,33 @@ class GapSweep:
         m = self.planner.robot.m
         if tree is None or len(gap.points) == 0:
             return None
-        gap_tree = cKDTree(gap.points)
-        dist, idx = gap_tree.query(tree.data, k=1)
-        k = int(np.argmin(dist))
-        if dist[k] > GAP_ANCHOR_CELLS * m.cell_size:
+        limit = GAP_ANCHOR_CELLS * m.cell_size
+        # Most gaps lie beyond the limit of every cell: seen from the boxes, or from the
+        # gap's side (the same distances; the cells' tree is built already) when the gap
+        # has fewer points than there are cells.
+        if _box_gap(self._cells_box(tree), _box(gap.points)) > limit + BOX_SLACK:
             return None
-        point = (float(gap.points[idx[k], 0]), float(gap.points[idx[k], 1]))
+        if len(gap.points) <= tree.n:
+            nearest = tree.query(gap.points, k=1,
+                                 distance_upper_bound=limit + 2 * BOX_SLACK)[0]
+            if float(np.min(nearest)) > limit + BOX_SLACK:
+                return None
+        # Only a cell within the limit of the gap's box can be the nearest within the
+        # limit: the others are left out (in order, so the first nearest stays first).
+        x0, y0, x1, y1 = _box(gap.points)
+        cells = tree.data
+        near = np.flatnonzero(np.maximum.reduce([x0 - cells[:, 0], cells[:, 0] - x1,
+                                                 y0 - cells[:, 1], cells[:, 1] - y1])
+                              <= limit + BOX_SLACK)
+        if near.size == 0:
+            return None
+        gap_tree = self._gap_tree(gap.points)
+        dist, idx = gap_tree.query(cells[near], k=1)
+        first = int(np.argmin(dist))
+        if dist[first] > limit:
+            return None
+        k = int(near[first])
+        point = (float(gap.points[idx[first], 0]), float(gap.points[idx[first], 1]))
         return reach[k], Gap(point, gap.cells, gap.points)
 
     def _near(self, cell: Cell, gap: Gap) -> bool:
@@ -353,19 +459,54 @@ class GapSweep:
         size = robot.m.cell_size
         if tree is None or len(gap.points) == 0:
             return None
+        gap_box = _box(gap.points)
         for points in robot.boundary_paths:
+            if _box_gap(self._box(points), gap_box) > size + BOX_SLACK:
+                # No vertex within a cell of the gap (the test below fails).
+                continue
             to_path = self._tree(points).query(gap.points, k=1, distance_upper_bound=size)[0]
             k = int(np.argmin(to_path))
             if to_path[k] > size:
                 continue
-            to_cell, cell_idx = tree.query(self._array(points), k=1,
-                                           distance_upper_bound=size)
-            u = int(np.argmin(to_cell))
-            if to_cell[u] > size:
+            to_cell, cell = self._nearest_cell(points, tree, size)
+            if to_cell > size:
                 continue
             point = (float(gap.points[k, 0]), float(gap.points[k, 1]))
-            return reach[int(cell_idx[u])], Gap(point, gap.cells, gap.points)
+            return reach[cell], Gap(point, gap.cells, gap.points)
         return None
+
+    def _cells_box(self, tree: cKDTree) -> tuple[float, float, float, float]:
+        """The bounding box of the reachable cells' centres in tree (kept with the tree)."""
+        if tree is not self._cells_tree:
+            self._cells_tree = tree
+            self._nearest = {}
+            self._cells_bounds = _box(tree.data)
+        return self._cells_bounds
+
+    def _gap_tree(self, points: np.ndarray) -> cKDTree:
+        """A k-d tree of a gap's points; the last few are kept, since a patch is found
+        again (the same points) on each pass until it is visited."""
+        key = (points.shape, hash(points.tobytes()))
+        for known_key, known_points, known in self._gap_trees:
+            if known_key == key and np.array_equal(known_points, points):
+                return known
+        tree = cKDTree(points)
+        self._gap_trees = [(key, points.copy(), tree), *self._gap_trees[:GAP_TREES_KEPT - 1]]
+        return tree
+
+    def _nearest_cell(self, points: list[tuple[float, float]], tree: cKDTree, size: float
+                      ) -> tuple[float, int]:
+        """The distance from the path's first vertex nearest to a cell of tree (within
+        size) to that cell, and the cell's index in the tree: kept while the tree is the
+        same (one pass over the gaps asks it for each)."""
+        self._cells_box(tree)
+        known = self._nearest.get((id(points), size))
+        if known is None:
+            to_cell, cell_idx = tree.query(self._array(points), k=1, distance_upper_bound=size)
+            u = int(np.argmin(to_cell))
+            known = (float(to_cell[u]), int(cell_idx[u]))
+            self._nearest[(id(points), size)] = known
+        return known
 
 
 
@@ -373,30 +514,54 @@ def _until(points: list[tuple[float, float]], near: np.ndarray, start: int, way:
            cyclic: bool) -> list[tuple[float, float]]:
     """The path's vertices from start, going way (+1 or -1), up to the first near one (all
     of them to the path's end when none is; an open path does not wrap round)."""
-    out = []
-    n = len(points)
-    k = start
-    for _ in range(n):
-        out.append(points[k])
-        if near[k]:
-            return out
-        k += way
-        if not cyclic and not 0 <= k < n:
-            return []
-        k %= n
-    return out
+    return _run(points, start, way, _until_count(near, start, way, cyclic))
+
+
+def _until_count(near: np.ndarray, start: int, way: int, cyclic: bool) -> int:
+    """How many vertices `_until` takes (0: none, an open path ran off its end)."""
+    n = len(near)
+    if cyclic:
+        hits = np.flatnonzero(near[(start + way * np.arange(n)) % n])
+        return int(hits[0]) + 1 if hits.size else n
+    hits = np.flatnonzero(near[start:] if way == 1 else near[start::-1])
+    return int(hits[0]) + 1 if hits.size else 0
+
+
+def _run(items: list[_T], start: int, way: int, count: int) -> list[_T]:
+    """count items from start (its index taken round the list), going way (+1 or -1)."""
+    n = len(items)
+    if count <= 0:
+        return []
+    start %= n
+    if way == 1:
+        if start + count <= n:
+            return items[start:start + count]
+        return items[start:] + items[:start + count - n]
+    if count <= start + 1:
+        return items[start - count + 1:start + 1][::-1]
+    return items[start::-1] + items[n - (count - start - 1):][::-1]
+
+
+def _box(points: np.ndarray) -> tuple[float, float, float, float]:
+    """The bounding box (x min, y min, x max, y max) of points (rows x, y)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def _box_gap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]
+             ) -> float:
+    """The larger of the x and y gaps between two boxes (0 where they overlap): no point
+    of one lies nearer than that to a point of the other."""
+    return max(a[0] - b[2], b[0] - a[2], a[1] - b[3], b[1] - a[3], 0.0)
 
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:
-    """The cells of M 8-connected to start through M."""
-    seen = {start}
-    todo = [start]
-    while todo:
-        i, j = todo.pop()
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                nb = (i + di, j + dj)
-                if nb not in seen and nb in model.covered:
-                    seen.add(nb)
-                    todo.append(nb)
-    return seen
+    """The cells of M 8-connected to start through M (start itself included)."""
+    cells = np.asarray([start, *model.covered], dtype=np.int64)
+    lo = cells.min(axis=0)
+    shape = cells.max(axis=0) - lo + 1
+    grid = np.zeros((int(shape[0]), int(shape[1])), dtype=bool)
+    grid[cells[:, 0] - lo[0], cells[:, 1] - lo[1]] = True
+    labels, _ = ndimage.label(grid, structure=np.ones((3, 3), dtype=bool))
+    ii, jj = np.nonzero(labels == labels[start[0] - lo[0], start[1] - lo[1]])
+    return set(zip((ii + lo[0]).tolist(), (jj + lo[1]).tolist(), strict=True))
