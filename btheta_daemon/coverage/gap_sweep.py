@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from functools import partial
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
@@ -25,6 +25,7 @@ from btheta_daemon.coverage.boustrophedon import boustrophedon
 from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
 from btheta_daemon.coverage.margin_way import margin_way
 from btheta_daemon.coverage.model_m import Cell, ModelM
+from btheta_daemon.coverage.path_memo import PathMemo, box, box_gap, run_of, until_count
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
@@ -32,8 +33,6 @@ from btheta_daemon.coverage.swept_route import Reach, reach, shortcut, strict_ma
 
 if TYPE_CHECKING:
     from btheta_daemon.coverage.planner import BThetaPlanner
-
-_T = TypeVar("_T")
 
 # A gap is visited from a covered cell at most this many cells away from it.
 GAP_ANCHOR_CELLS = 3
@@ -60,8 +59,6 @@ GAP_TRIP_DIAMETERS_PER_CELL = 8.0
 # Metres beyond a distance limit by which two bounding boxes must lie apart before the
 # points in them are taken to lie beyond the limit without measuring (against rounding).
 BOX_SLACK = 1e-9
-# Gaps whose k-d trees are kept (the largest patches are found again on every pass).
-GAP_TREES_KEPT = 8
 # Searches over swept floor kept (each some megabytes): visits from one cell alternate
 # between a few masks.
 SEARCHES_KEPT = 3
@@ -75,15 +72,7 @@ class GapSweep:
     def __init__(self, planner: BThetaPlanner) -> None:
         self.planner = planner
         self._sides: SideCache = {}
-        self._arrays: dict[int, np.ndarray] = {}
-        self._trees: dict[int, cKDTree] = {}
-        self._boxes: dict[int, tuple[float, float, float, float]] = {}
-        self._lengths: dict[int, list[float]] = {}
-        # _nearest_cell's answers for the tree of reachable cells they were found in.
-        self._cells_tree: cKDTree | None = None
-        self._cells_bounds = (0.0, 0.0, 0.0, 0.0)
-        self._nearest: dict[tuple[int, float], tuple[float, int]] = {}
-        self._gap_trees: list[tuple[tuple[tuple[int, ...], int], np.ndarray, cKDTree]] = []
+        self._memo = PathMemo()
         # The last searches over swept floor: where from, over what mask, the answer.
         self._searches: list[tuple[tuple[object, ...], np.ndarray, Reach | None]] = []
         self._shortcuts: list[tuple[Reach | None, tuple[float, float],
@@ -97,40 +86,6 @@ class GapSweep:
         legs, self._home = self._home, []
         for leg in legs:
             yield from leg()
-
-    def _tree(self, points: list[tuple[float, float]]) -> cKDTree:
-        """A boundary path's k-d tree, built once."""
-        known = self._trees.get(id(points))
-        if known is None:
-            known = cKDTree(self._array(points))
-            self._trees[id(points)] = known
-        return known
-
-    def _array(self, points: list[tuple[float, float]]) -> np.ndarray:
-        """A boundary path as an array, converted once (the robot keeps the lists)."""
-        known = self._arrays.get(id(points))
-        if known is None:
-            known = np.asarray(points, dtype=float)
-            self._arrays[id(points)] = known
-        return known
-
-    def _box(self, points: list[tuple[float, float]]) -> tuple[float, float, float, float]:
-        """A boundary path's bounding box, found once."""
-        known = self._boxes.get(id(points))
-        if known is None:
-            known = _box(self._array(points))
-            self._boxes[id(points)] = known
-        return known
-
-    def _segments(self, points: list[tuple[float, float]]) -> list[float]:
-        """A boundary path's segment lengths, math.dist(points[i], points[i + 1]) (the
-        last to the first point at the end), found once."""
-        known = self._lengths.get(id(points))
-        if known is None:
-            known = [math.dist(a, b) for a, b in zip(points, [*points[1:], *points[:1]],
-                                                    strict=True)]
-            self._lengths[id(points)] = known
-        return known
 
     def run(self, here: Cell) -> Behaviour[Cell]:
         """Visit every unswept patch on the free side of the followed boundaries: drive onto
@@ -292,15 +247,15 @@ class GapSweep:
         walks: list[tuple[list[tuple[float, float]], BoundaryMode | None]] = [*robot.loops]
         walks += [(points, None) for points in robot.boundary_paths]
         gap_tree = cKDTree(gap.points)
-        gap_box = _box(gap.points)
+        gap_box = box(gap.points)
         size = robot.m.cell_size
         for points, mode in walks:
-            pts = self._array(points)
-            path_box = self._box(points)
+            pts = self._memo.array(points)
+            path_box = self._memo.box(points)
             # (Farther than a cell from the path's box, or the gap's box farther than that
             # from it, is farther than a cell from every vertex: the tests below fail.)
-            if _box_gap(path_box, (start[0], start[1], start[0], start[1])) > size + BOX_SLACK \
-                    or _box_gap(path_box, gap_box) > size + BOX_SLACK:
+            if box_gap(path_box, (start[0], start[1], start[0], start[1])) > size + BOX_SLACK \
+                    or box_gap(path_box, gap_box) > size + BOX_SLACK:
                 continue
             to_cell = np.hypot(pts[:, 0] - start[0], pts[:, 1] - start[1])
             u = int(np.argmin(to_cell))
@@ -316,14 +271,14 @@ class GapSweep:
             near = to_gap <= max(float(np.min(to_gap)), ROUTE_ARRIVE_CELLS * robot.m.cell_size)
             best: WayIn | None = None
             for step in (1, -1):
-                count = _until_count(near, u, step, mode is not None)
+                count = until_count(near, u, step, mode is not None)
                 if not count:
                     continue
-                way = _run(points, u, step, count)
+                way = run_of(points, u, step, count)
                 # way_length(start, way), its sum in the same order, from the path's own
                 # segment lengths.
                 length = sum([math.dist(start, way[0]),
-                              *_run(self._segments(points), u if step == 1 else u - 1, step,
+                              *run_of(self._memo.segments(points), u if step == 1 else u - 1, step,
                                     count - 1)])
                 if best is None or length < best.length:
                     # Backwards round a loop the obstacle is on the other side.
@@ -418,7 +373,7 @@ class GapSweep:
         # Most gaps lie beyond the limit of every cell: seen from the boxes, or from the
         # gap's side (the same distances; the cells' tree is built already) when the gap
         # has fewer points than there are cells.
-        if _box_gap(self._cells_box(tree), _box(gap.points)) > limit + BOX_SLACK:
+        if box_gap(self._memo.cells_box(tree), box(gap.points)) > limit + BOX_SLACK:
             return None
         if len(gap.points) <= tree.n:
             nearest = tree.query(gap.points, k=1,
@@ -427,14 +382,14 @@ class GapSweep:
                 return None
         # Only a cell within the limit of the gap's box can be the nearest within the
         # limit: the others are left out (in order, so the first nearest stays first).
-        x0, y0, x1, y1 = _box(gap.points)
+        x0, y0, x1, y1 = box(gap.points)
         cells = tree.data
         near = np.flatnonzero(np.maximum.reduce([x0 - cells[:, 0], cells[:, 0] - x1,
                                                  y0 - cells[:, 1], cells[:, 1] - y1])
                               <= limit + BOX_SLACK)
         if near.size == 0:
             return None
-        gap_tree = self._gap_tree(gap.points)
+        gap_tree = self._memo.gap_tree(gap.points)
         dist, idx = gap_tree.query(cells[near], k=1)
         first = int(np.argmin(dist))
         if dist[first] > limit:
@@ -459,101 +414,21 @@ class GapSweep:
         size = robot.m.cell_size
         if tree is None or len(gap.points) == 0:
             return None
-        gap_box = _box(gap.points)
+        gap_box = box(gap.points)
         for points in robot.boundary_paths:
-            if _box_gap(self._box(points), gap_box) > size + BOX_SLACK:
+            if box_gap(self._memo.box(points), gap_box) > size + BOX_SLACK:
                 # No vertex within a cell of the gap (the test below fails).
                 continue
-            to_path = self._tree(points).query(gap.points, k=1, distance_upper_bound=size)[0]
+            to_path = self._memo.tree(points).query(gap.points, k=1, distance_upper_bound=size)[0]
             k = int(np.argmin(to_path))
             if to_path[k] > size:
                 continue
-            to_cell, cell = self._nearest_cell(points, tree, size)
+            to_cell, cell = self._memo.nearest_cell(points, tree, size)
             if to_cell > size:
                 continue
             point = (float(gap.points[k, 0]), float(gap.points[k, 1]))
             return reach[cell], Gap(point, gap.cells, gap.points)
         return None
-
-    def _cells_box(self, tree: cKDTree) -> tuple[float, float, float, float]:
-        """The bounding box of the reachable cells' centres in tree (kept with the tree)."""
-        if tree is not self._cells_tree:
-            self._cells_tree = tree
-            self._nearest = {}
-            self._cells_bounds = _box(tree.data)
-        return self._cells_bounds
-
-    def _gap_tree(self, points: np.ndarray) -> cKDTree:
-        """A k-d tree of a gap's points; the last few are kept, since a patch is found
-        again (the same points) on each pass until it is visited."""
-        key = (points.shape, hash(points.tobytes()))
-        for known_key, known_points, known in self._gap_trees:
-            if known_key == key and np.array_equal(known_points, points):
-                return known
-        tree = cKDTree(points)
-        self._gap_trees = [(key, points.copy(), tree), *self._gap_trees[:GAP_TREES_KEPT - 1]]
-        return tree
-
-    def _nearest_cell(self, points: list[tuple[float, float]], tree: cKDTree, size: float
-                      ) -> tuple[float, int]:
-        """The distance from the path's first vertex nearest to a cell of tree (within
-        size) to that cell, and the cell's index in the tree: kept while the tree is the
-        same (one pass over the gaps asks it for each)."""
-        self._cells_box(tree)
-        known = self._nearest.get((id(points), size))
-        if known is None:
-            to_cell, cell_idx = tree.query(self._array(points), k=1, distance_upper_bound=size)
-            u = int(np.argmin(to_cell))
-            known = (float(to_cell[u]), int(cell_idx[u]))
-            self._nearest[(id(points), size)] = known
-        return known
-
-
-
-def _until(points: list[tuple[float, float]], near: np.ndarray, start: int, way: int,
-           cyclic: bool) -> list[tuple[float, float]]:
-    """The path's vertices from start, going way (+1 or -1), up to the first near one (all
-    of them to the path's end when none is; an open path does not wrap round)."""
-    return _run(points, start, way, _until_count(near, start, way, cyclic))
-
-
-def _until_count(near: np.ndarray, start: int, way: int, cyclic: bool) -> int:
-    """How many vertices `_until` takes (0: none, an open path ran off its end)."""
-    n = len(near)
-    if cyclic:
-        hits = np.flatnonzero(near[(start + way * np.arange(n)) % n])
-        return int(hits[0]) + 1 if hits.size else n
-    hits = np.flatnonzero(near[start:] if way == 1 else near[start::-1])
-    return int(hits[0]) + 1 if hits.size else 0
-
-
-def _run(items: list[_T], start: int, way: int, count: int) -> list[_T]:
-    """count items from start (its index taken round the list), going way (+1 or -1)."""
-    n = len(items)
-    if count <= 0:
-        return []
-    start %= n
-    if way == 1:
-        if start + count <= n:
-            return items[start:start + count]
-        return items[start:] + items[:start + count - n]
-    if count <= start + 1:
-        return items[start - count + 1:start + 1][::-1]
-    return items[start::-1] + items[n - (count - start - 1):][::-1]
-
-
-def _box(points: np.ndarray) -> tuple[float, float, float, float]:
-    """The bounding box (x min, y min, x max, y max) of points (rows x, y)."""
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
-
-
-def _box_gap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]
-             ) -> float:
-    """The larger of the x and y gaps between two boxes (0 where they overlap): no point
-    of one lies nearer than that to a point of the other."""
-    return max(a[0] - b[2], b[0] - a[2], a[1] - b[3], b[1] - a[3], 0.0)
-
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:
     """The cells of M 8-connected to start through M (start itself included)."""

@@ -12,18 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from btheta_daemon.coverage.gap_sweep import (
-    GAP_ANCHOR_CELLS,
-    GapSweep,
-    _box,
-    _box_gap,
-    _reachable,
-    _run,
-    _until,
-    _until_count,
-)
+from btheta_daemon.coverage.gap_sweep import GAP_ANCHOR_CELLS, GapSweep, _reachable
 from btheta_daemon.coverage.gaps import Gap
 from btheta_daemon.coverage.model_m import ModelM
+from btheta_daemon.coverage.path_memo import PathMemo, box, box_gap, run_of, until, until_count
 from btheta_daemon.coverage.swept import SweptMap
 from btheta_daemon.coverage.swept_route import reach, shortcut, strict_mask, way_length
 
@@ -34,7 +26,7 @@ def test_no_two_points_lie_nearer_than_their_boxes_gap(seed: int) -> None:
     rng = np.random.default_rng(seed)
     a = rng.uniform(-2.0, 2.0, (int(rng.integers(1, 20)), 2))
     b = rng.uniform(-2.0, 2.0, (int(rng.integers(1, 20)), 2)) + rng.uniform(-3.0, 3.0, 2)
-    gap = _box_gap(_box(a), _box(b))
+    gap = box_gap(box(a), box(b))
     assert gap >= 0.0
     nearest = float(np.min(np.hypot(a[:, None, 0] - b[None, :, 0],
                                     a[:, None, 1] - b[None, :, 1])))
@@ -71,16 +63,14 @@ def test_a_way_in_is_the_run_of_vertices_to_the_first_near_one(data: st.DataObje
     start = data.draw(st.integers(0, len(points) - 1))
     way = data.draw(st.sampled_from([1, -1]))
     cyclic = data.draw(st.booleans())
-    count = _until_count(np.asarray(near), start, way, cyclic)
+    count = until_count(np.asarray(near), start, way, cyclic)
     want = _plain_until(points, near, start, way, cyclic)
-    assert _run(points, start, way, count) == want
-    assert _until(points, np.asarray(near), start, way, cyclic) == want
+    assert run_of(points, start, way, count) == want
+    assert until(points, np.asarray(near), start, way, cyclic) == want
     if want:
         # Its length from the path's segment lengths, summed as way_length sums it.
-        sweep = GapSweep.__new__(GapSweep)
-        sweep._lengths = {}
         home = data.draw(st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)))
-        segments = _run(sweep._segments(points), start if way == 1 else start - 1, way,
+        segments = run_of(PathMemo().segments(points), start if way == 1 else start - 1, way,
                         count - 1)
         assert sum([math.dist(home, want[0]), *segments]) == way_length(home, want)
 
