@@ -62,6 +62,8 @@ BOX_SLACK = 1e-9
 # Searches over swept floor kept (each some megabytes): visits from one cell alternate
 # between a few masks.
 SEARCHES_KEPT = 3
+# Covered cells (the nearest first) tried as the way home over swept floor's goal.
+HOME_TRIES = 3
 # Shortcuts kept (a few ways in per search).
 SHORTCUTS_KEPT = 8
 
@@ -115,6 +117,7 @@ class GapSweep:
                 return here
             yield from self._go_home()
             here = yield from self.planner.recentre(here)
+            here = yield from self._home_over_swept(here)
             result = self.planner.search(here, list(anchors))
             if result is None:
                 return here
@@ -200,6 +203,28 @@ class GapSweep:
         """Along the way, past its bumps (route_follow.py); True when it got to the end."""
         return (yield from follow_route(self.planner.robot, route.points, "backtracking",
                                         route.side))
+
+    def _home_over_swept(self, here: Cell) -> Behaviour[Cell]:
+        """When neither the way home nor recentre got the robot back onto M (a way home
+        through a passage it bumps in, both ways round): over swept floor, by the way with
+        the most margin, to the nearest covered cell such a way reaches. `here` when the
+        robot stands on it already or no such way gets it there."""
+        robot = self.planner.robot
+        m = robot.m
+        if math.dist(robot.xy, m.centre(here)) <= 1e-6:
+            return here
+        x, y = robot.xy
+        near = sorted(m.covered, key=lambda c: math.dist(m.centre(c), (x, y)))
+        for cell in near[:HOME_TRIES]:
+            found = margin_way(robot.swept, robot.params.radius, robot.xy,
+                               np.asarray([m.centre(cell)]))
+            if found is None:
+                continue
+            yield from follow_route(robot, found[1], "backtracking")
+            obs = yield from robot.drive_to(m.centre(cell), "backtracking")
+            if not isinstance(obs, Bumped) and math.dist(robot.xy, m.centre(cell)) <= 1e-6:
+                return cell
+        return here
 
     def _recentre_on(self, here: Cell) -> Behaviour[None]:
         yield from self.planner.recentre(here)

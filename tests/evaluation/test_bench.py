@@ -21,7 +21,7 @@ from btheta_daemon.evaluation.bench import (
 )
 from btheta_daemon.evaluation.tables import results_table, summary_table
 from btheta_daemon.pose import Pose
-from btheta_daemon.sim.world import WorldMap, save_map
+from btheta_daemon.sim.world import WorldMap, load_map, save_map
 
 START = Pose(0.3, 0.3, 0.0)
 
@@ -145,3 +145,13 @@ def test_tables_show_every_run_and_the_medians(runs: dict[str, Run]) -> None:
     for r in results:
         assert f"{100 * r.coverage:.2f}" in text
     assert "medians per planner" in text
+
+
+def test_the_bundled_room_is_covered_though_a_way_home_bumps_both_ways_round() -> None:
+    # On maps/room.yaml the gap sweep is left off M after a patch (neither its way home
+    # nor recentre gets the robot back); it then gets home over swept floor (the way
+    # with the most margin) instead of ending with patches left (99.91 % before).
+    world = load_map(Path(__file__).resolve().parents[2] / "maps" / "room.yaml")
+    assert world.start is not None
+    run = run_planner(world, "btheta", world.start, compare=False)
+    assert run.result.coverage >= 0.9995
