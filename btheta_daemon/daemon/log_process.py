@@ -124,17 +124,12 @@ class ProcessMcapLog(McapLog):
         if now is not None:
             self._last_flush = now
 
-    def maybe_flush(self, now: float) -> bool:
-        if self._last_flush is None:
-            self._last_flush = now
-            return False
-        if now - self._last_flush < self.flush_interval:
-            return False
+    def _paced_flush(self, now: float) -> None:
+        # The child flushes on its own: the daemon does not wait for the fsync.
         self._live_pipe()
         self._batch.append((_FLUSH, False))
         self._send()
         self._last_flush = now
-        return True
 
     def close(self) -> None:
         """Finish the file (the child writes the summary and footer, then exits)."""

@@ -353,8 +353,12 @@ class McapLog:
             return False
         if now - self._last_flush < self.flush_interval:
             return False
-        self.flush(now)
+        self._paced_flush(now)
         return True
+
+    def _paced_flush(self, now: float) -> None:
+        """maybe_flush's flush once the interval has passed (a subclass may not wait)."""
+        self.flush(now)
 
     def close(self) -> None:
         """Finish the file (summary, indexes, footer); later writes raise LogWriteError."""
