@@ -152,9 +152,11 @@ class GapSweep:
         large = gap.cells >= LARGE_GAP_CELLS
         if near and not large:
             robot.stats.gap_visits += 1
-            yield from robot.drive_to(gap.target, "boustrophedon")
+            obs = yield from robot.drive_to(gap.target, "boustrophedon")
             yield from self.planner.mover.return_to(robot.m.centre(here), robot.xy,
                                                     "boustrophedon")
+            if isinstance(obs, Bumped) and self._swept_share(gap) < SWEPT_ALREADY:
+                yield from self._margin_visit(here, gap)
             return
         spent = 0.0
         routes = self._loop_routes(here, gap)
@@ -193,6 +195,25 @@ class GapSweep:
             robot.stats.gap_visits += 1
             yield from self._enter(gap, large, drive_first=True)
             self._home.append(partial(self._return_to, robot.m.centre(here)))
+
+    def _margin_visit(self, here: Cell, gap: Gap) -> Behaviour[None]:
+        """A small patch the straight drive bumped on the way to (an obstacle between it and
+        the anchor cell, e.g. a box the patch lies behind): in by the way over swept floor
+        with the most margin, onto the patch; the way back (the same way) is left for the next
+        patch, as a large patch's is."""
+        robot = self.planner.robot
+        home = robot.m.centre(here)
+        way = margin_way(robot.swept, robot.params.radius, home, gap.points)
+        if way is None or 2.0 * way[0] > self._budget([gap]):
+            return
+        robot.stats.gap_visits += 1
+        route = WayIn(*way)
+        if (yield from follow_route(robot, route.points, "backtracking")):
+            yield from robot.drive_to(gap.target, "boustrophedon")
+            self._home.append(partial(self._return_to, route.points[-1]))
+            self._home.append(partial(self._tolerant_follow, route.back(home)))
+        else:
+            self._home.append(partial(self._recentre_on, here))
 
     def _plain_follow(self, route: WayIn) -> Behaviour[bool]:
         """Along the way, stopping where it bumps (True: the robot is near enough)."""

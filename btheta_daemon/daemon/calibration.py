@@ -43,29 +43,60 @@ SPIN_LIMIT = 2.0 * math.pi * MAX_SCALE + math.radians(180.0)
 
 @dataclass(frozen=True, slots=True)
 class Transition:
-    """A bumper switch change seen while spinning, at this unwrapped odometry heading."""
+    """A bumper switch change seen while spinning, at this unwrapped odometry heading.
+
+    width: the odometry turn of the frame it was seen in; the switch changed somewhere
+    within width / 2 of heading (frames are the only clock the switches have)."""
 
     before: Switches
     after: Switches
     heading: float
+    width: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class _Estimate:
+    """One transition seen twice: the scale its midpoints give and the range its frames
+    allow."""
+
+    scale: float
+    low: float
+    high: float
+
+
+def _estimates(transitions: list[Transition]) -> list[_Estimate]:
+    out: list[_Estimate] = []
+    for i, first in enumerate(transitions):
+        for later in transitions[i + 1:]:
+            if (later.before, later.after) == (first.before, first.after):
+                turn = abs(later.heading - first.heading)
+                slack = (first.width + later.width) / 2.0
+                out.append(_Estimate(turn / (2.0 * math.pi), (turn - slack) / (2.0 * math.pi),
+                                     (turn + slack) / (2.0 * math.pi)))
+                break
+    return out
 
 
 def scale_from(transitions: list[Transition]) -> float | None:
     """The turn scale from one spin's transitions, or None if they do not tell it.
 
     Each transition seen twice gives one estimate (odometry turn between them over 2 pi);
-    at least two estimates are needed and they must agree within AGREEMENT.
+    at least two estimates are needed and they must agree within AGREEMENT. Where every
+    estimate's frames allow the nominal scale 1, the spin has not measured an error and 1
+    is kept: adopting the midpoints' mean instead adds up to a frame's turn per revolution
+    of error to a robot that had none (a 2.8e-4 scale, 9 mrad of heading after paper-400-03's
+    boundary loops, the lanes by a wall 5 cm off their neighbours: 99.85 -> 98.91 %).
+    Otherwise the mean, kept within the range all estimates allow.
     """
-    estimates: list[float] = []
-    for i, first in enumerate(transitions):
-        for later in transitions[i + 1:]:
-            if (later.before, later.after) == (first.before, first.after):
-                estimates.append(abs(later.heading - first.heading) / (2.0 * math.pi))
-                break
-    good = [e for e in estimates if MIN_SCALE <= e <= MAX_SCALE]
-    if len(good) < 2 or max(good) - min(good) > AGREEMENT * min(good):
+    good = [e for e in _estimates(transitions) if MIN_SCALE <= e.scale <= MAX_SCALE]
+    scales = [e.scale for e in good]
+    if len(good) < 2 or max(scales) - min(scales) > AGREEMENT * min(scales):
         return None
-    return sum(good) / len(good)
+    low, high = max(e.low for e in good), min(e.high for e in good)
+    if low <= 1.0 <= high:
+        return 1.0
+    mean = sum(scales) / len(scales)
+    return min(max(mean, low), high) if low <= high else mean
 
 
 class SpinCalibration:
@@ -109,8 +140,8 @@ class SpinCalibration:
             step = wrap_angle(pose.theta - self._last_theta)
             if self._last is not None and self.switches != self._last:
                 # The switch changed somewhere during this frame's turn: take the middle.
-                self.transitions.append(
-                    Transition(self._last, self.switches, self._turned + step / 2.0))
+                self.transitions.append(Transition(self._last, self.switches,
+                                                   self._turned + step / 2.0, abs(step)))
             self._turned += step
         self._last_theta = pose.theta
         self._last = self.switches

@@ -117,7 +117,26 @@ def move_disc(nearest: Nearest, x: float, y: float, nx: float, ny: float,
 
     clearance_bound, a lower bound of the distance from (x, y) to the nearest obstacle,
     lets a step far from every obstacle skip the exact sweep.
+
+    A move that would end jammed (see `jammed`) from a start that was not is not made: a
+    passage exactly as wide as the disc is closed at its mouth, not only to slides in it.
+    Straight moves exactly along it were never cut, so the disc could get into one and
+    then no move a hair off its axis, the way back out included, was free (paper-400-02:
+    pinned in the stretch where the ellipse's edge runs 0.34 m from the west wall until
+    the safety supervisor ended the run wedged, 22.56 %).
     """
+    move = _move_disc(nearest, x, y, nx, ny, radius, clearance_bound)
+    if (clearance_bound - radius > math.hypot(nx - x, ny - y) + BUMPER_TRAVEL
+            or (move.x, move.y) == (x, y)
+            or nearest(move.x, move.y)[0] > radius + BUMPER_TRAVEL):
+        return move
+    if jammed(nearest, move.x, move.y, radius) and not jammed(nearest, x, y, radius):
+        return Move(x, y, True)
+    return move
+
+
+def _move_disc(nearest: Nearest, x: float, y: float, nx: float, ny: float,
+               radius: float, clearance_bound: float) -> Move:
     dx, dy = nx - x, ny - y
     length = math.hypot(dx, dy)
     if length == 0.0:

@@ -383,7 +383,7 @@ class Clearance:
         u = (np.asarray(x, dtype=np.float64) - self._ox) / self._res
         v = (np.asarray(y, dtype=np.float64) - self._oy) / self._res
         c = cap / self._res
-        out = np.full(u.shape, c)
+        out: FloatArray = np.full(u.shape, c, dtype=np.float64)
         inside = (u >= 0) & (u < self._w) & (v >= 0) & (v < self._h)
         iu = np.where(inside, np.floor(u), 0).astype(np.intp)
         iv = np.where(inside, np.floor(v), 0).astype(np.intp)

@@ -104,13 +104,13 @@ def test_finished_keeps_answering_finished() -> None:
 
 
 # --- property: random closed workspaces ------------------------------------------------
-# The bound is what this planner defends today, not the target: on most rooms it reaches
-# 99.x % strict; since the boundary mode squeezes through passages barely wider than the
-# robot and the gap sweep reaches the regions behind them, the worst of 150 sampled rooms
-# was 98.9 % strict and 99.3 % with the allowance (small patches the disc's corners leave).
-# Penetration and termination are exact requirements.
-STRICT_BOUND = 0.975
-ALLOWANCE_BOUND = 0.985
+# The bound is what this planner defends today, with a margin: since the gap sweep goes
+# round an obstacle between a small patch and its anchor cell, the worst of 450 random
+# rooms (hypothesis seeds 21-23, not derandomized) was 99.87 % strict and 99.97 % with
+# the allowance (small patches the disc's corners leave). Penetration and termination are
+# exact requirements.
+STRICT_BOUND = 0.99
+ALLOWANCE_BOUND = 0.995
 
 
 @st.composite
@@ -143,18 +143,23 @@ WEDGE_BOXES = [(2.0, 1.1875, 2.5, 1.6875), (2.0, 0.5, 2.5, 1.0)]
 WEDGE_DISCS = [(0.5, 1.5625, 0.1875), (1.0, 1.0, 0.125)]
 
 
-# Derandomized: CI must not pass or fail by luck, and random draws still find rooms below
-# the bound. Of some 780 draws in session 4 (hypothesis seeds 1-14, after the wedge fix)
-# one room came out at 97.35 % strict: room(2.0, 2.0, boxes=[(0.9954, 1.1286, 1.4954,
-# 1.3499), (0.4, 1.1, 0.45, 1.15)], discs=[(0.5226, 0.4046, 0.21), (1.2484, 0.4, 0.1648)]),
-# start (1.60097, 0.2), seed 2: a 78-cell patch behind the small box, too small for the
-# gap sweep's cover of a large patch, gets one straight drive from its anchor cell, which
-# bumps the box (gap_sweep.py). The same six rooms are drawn on every run.
+# A 78-cell patch behind the small box, too small for the gap sweep's cover of a large
+# patch: its one straight drive from the anchor cell bumped the box, and nothing else was
+# tried (97.35 % strict, found by random draws in session 4). The gap sweep now goes round
+# by the way over swept floor with the most margin (99.99 %).
+BEHIND_BOXES = [(0.9954, 1.1286, 1.4954, 1.3499), (0.4, 1.1, 0.45, 1.15)]
+BEHIND_DISCS = [(0.5226, 0.4046, 0.21), (1.2484, 0.4, 0.1648)]
+
+
+# Derandomized so that CI does not pass or fail by luck: the same six rooms are drawn on
+# every run, after the rooms random draws found. tools/random_workspaces.py draws many more
+# (not derandomized): seeds 21-23, 150 rooms each, found none below the bound.
 @settings(max_examples=6, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(workspaces(), st.integers(0, 2**16))
 @example((room(3.0, 2.0, WEDGE_BOXES), Pose(0.5, 1.5, 0.0)), 0)
 @example((room(3.0, 2.0, WEDGE_BOXES, WEDGE_DISCS), Pose(1.140625, 0.5, 0.0)), 128)
+@example((room(2.0, 2.0, BEHIND_BOXES, BEHIND_DISCS), Pose(1.60097, 0.2, 0.0)), 2)
 def test_random_workspaces_are_covered_and_never_entered(
         case: tuple[WorldMap, Pose], seed: int) -> None:
     world, start = case

@@ -85,6 +85,28 @@ def test_spin_measures_the_turn_scale(scale: float, heading: float, off: float) 
     assert robot.theta - heading < 2.0 * math.pi + math.radians(120.0)
 
 
+@given(st.floats(-math.pi, math.pi), st.floats(-0.2, 0.2))
+@settings(max_examples=20, deadline=None)
+def test_exact_geometry_is_kept(heading: float, off: float) -> None:
+    # The frames' turn blurs each transition by ~13 mrad: a spin of a robot with no scale
+    # error must not invent one (it would grow with every loop the robot turns).
+    calibration = spin(SpinningRobot(theta=heading, contact=heading + off, scale=1.0))
+    assert calibration.scale == 1.0
+
+
+def test_scale_within_the_frames_blur_of_one_is_one() -> None:
+    right, none, left = (False, True), (False, False), (True, False)
+    width = 0.013
+    turn = 2 * math.pi * 1.0005  # 3 mrad past a revolution: within one frame's turn
+    blurred = [Transition(right, none, 0.0, width), Transition(none, left, 3.0, width),
+               Transition(right, none, turn, width), Transition(none, left, 3.0 + turn, width)]
+    assert scale_from(blurred) == 1.0
+    turn = 2 * math.pi * 1.01
+    off = [Transition(right, none, 0.0, width), Transition(none, left, 3.0, width),
+           Transition(right, none, turn, width), Transition(none, left, 3.0 + turn, width)]
+    assert abs((scale_from(off) or 0.0) - 1.01) < 1e-9
+
+
 def test_spin_with_nothing_touched_tells_nothing() -> None:
     robot = SpinningRobot(theta=0.0, contact=0.0, scale=1.0, touching=False)
     calibration = spin(robot)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from btheta_daemon.sim.contact import Nearest, bump_bits, move_disc
+from btheta_daemon.sim.contact import Nearest, bump_bits, jammed, move_disc
 from btheta_daemon.sim.geometry import Clearance
 from btheta_daemon.sim.world import WorldMap, load_map
 
@@ -84,3 +84,30 @@ def test_a_disc_in_a_concave_corner_slides_off_the_edge_it_drives_into() -> None
                      y + 0.003 * math.sin(heading), RADIUS, 0.0)
     assert math.dist((move.x, move.y), (x, y)) > 0.002
     assert clearance.nearest_point(move.x, move.y)[0] >= RADIUS - 1e-9
+
+
+
+@pytest.mark.parametrize("heading_deg", [90.0, 91.0, 93.0])
+def test_a_passage_its_own_width_is_closed_at_its_mouth(heading_deg: float) -> None:
+    # paper-400-02: north along the west wall the ellipse's edge comes within 0.34 m of it
+    # (y 1.50 to 1.83). A drive exactly along the wall was never cut, so the disc got into
+    # that stretch and then no move a hair off its axis got it out; it now stops short.
+    path = Path(__file__).resolve().parents[2] / "maps" / "paper-400-02.yaml"
+    clearance = Clearance(load_map(path))
+    nearest = Nearest(clearance)
+    x, y = 0.19428571428571428, 1.30
+    heading = math.radians(heading_deg)
+    for _ in range(200):
+        move = move_disc(nearest, x, y, x + 0.003 * math.cos(heading),
+                         y + 0.003 * math.sin(heading), RADIUS, 0.0)
+        if (move.x, move.y) == (x, y):
+            break
+        x, y = move.x, move.y
+    else:
+        raise AssertionError("the disc was never stopped")
+    assert 1.45 < y < 1.5
+    assert not jammed(nearest, x, y, RADIUS)
+    assert clearance.nearest_point(x, y)[0] >= RADIUS - 1e-9
+    # Back the way it came is free.
+    back = move_disc(nearest, x, y, x, y - 0.003, RADIUS, 0.0)
+    assert back.y < y - 0.0029
