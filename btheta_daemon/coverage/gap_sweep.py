@@ -181,13 +181,8 @@ class GapSweep:
                 rest = rest_after(start, route.points, obs.travelled)
                 arrived = yield from follow_route(robot, rest, "backtracking", route.side)
                 entered = yield from self._enter(gap, large, drive_first=False)
-            drive = self._tolerant_follow if large else self._plain_follow
-            if arrived:
-                self._home.append(partial(self._return_to, route.points[-1]))
-                self._home.append(partial(drive, route.back(robot.m.centre(here))))
-            else:
-                # Lost on the way: back onto M along the trail it left.
-                self._home.append(partial(self._recentre_on, here))
+            self._queue_home(here, route, arrived,
+                             self._tolerant_follow if large else self._plain_follow)
             if entered:
                 return
             yield from self._go_home()
@@ -208,10 +203,19 @@ class GapSweep:
             return
         robot.stats.gap_visits += 1
         route = WayIn(*way)
-        if (yield from follow_route(robot, route.points, "backtracking")):
+        arrived = yield from follow_route(robot, route.points, "backtracking")
+        if arrived:
             yield from robot.drive_to(gap.target, "boustrophedon")
+        self._queue_home(here, route, arrived, self._tolerant_follow)
+
+    def _queue_home(self, here: Cell, route: WayIn, arrived: bool,
+                    drive: Callable[[WayIn], Behaviour[bool]]) -> None:
+        """Leave the way back from a patch for the next one: to the way's end, then the
+        way reversed to here's centre (driven by drive); lost on the way, back onto M
+        along the trail it left."""
+        if arrived:
             self._home.append(partial(self._return_to, route.points[-1]))
-            self._home.append(partial(self._tolerant_follow, route.back(home)))
+            self._home.append(partial(drive, route.back(self.planner.robot.m.centre(here))))
         else:
             self._home.append(partial(self._recentre_on, here))
 
