@@ -176,6 +176,9 @@ def summary_table(session: SimSession | RestartingSimSession, outcome: SimOutcom
         ("worst penetration", f"{1000 * report.max_penetration_m:.2f} mm"),
         ("duration (sim)", _hms(result.duration)),
         ("regions", str(stats.regions) if stats is not None else "-"),
+        ("boundary follows", "-" if stats is None else (
+            f"{stats.boundary_loops} closed, {stats.boundary_stops} stopped on a known "
+            f"boundary, {stats.boundary_aborts} gave up")),
         ("actions", str(result.actions)),
         ("planner time", f"{result.planner_time:.2f} s"),
         ("wall time", f"{outcome.wall_time:.1f} s"),

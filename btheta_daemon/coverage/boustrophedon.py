@@ -14,9 +14,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numpy as np
+
 from btheta_daemon.coverage.actions import Bumped, MotionKind
 from btheta_daemon.coverage.boundary import BoundaryFollower, choose_mode
 from btheta_daemon.coverage.boundary_run import BoundaryMemory, follow_boundary, go_back
+from btheta_daemon.coverage.gaps import SideCache, open_floor, square_floor
 from btheta_daemon.coverage.model_m import Cell, ModelM, step
 from btheta_daemon.coverage.robot import Behaviour, Robot
 from btheta_daemon.coverage.swept_route import way_back
@@ -86,6 +89,7 @@ class Mover:
         self.on_boundary_done = on_boundary_done
         self.memory = BoundaryMemory(robot.params.radius)
         self._follows = 0
+        self.sides: SideCache = {}
 
     def move(self, cell: Cell, target: Cell, kind: MotionKind) -> Behaviour[bool]:
         """Drive from cell's centre to target's; True when the robot got there."""
@@ -146,8 +150,9 @@ def boustrophedon(robot: Robot, mover: Mover, cell: Cell, vertical: str = "N",
     tried: set[tuple[Cell, str]] = set()
     while True:
         order = direction_order(robot.m, cell, vertical, side)
-        if (not order or order[0] != vertical) and _needs_probe(robot, cell, vertical):
-            yield from _probe(robot, cell, vertical)
+        lane_ends = not order or order[0] != vertical
+        if lane_ends and _needs_probe(robot, cell, vertical, mover.sides):
+            yield from _probe(robot, cell, vertical, mover.sides)
         if not order:
             dogleg = _dogleg(robot.m, cell, vertical, side, tried)
             if dogleg is None:
@@ -196,7 +201,7 @@ def _move_via(robot: Robot, mover: Mover, cell: Cell, via: Cell, target: Cell
     return False
 
 
-def _needs_probe(robot: Robot, cell: Cell, vertical: str) -> bool:
+def _needs_probe(robot: Robot, cell: Cell, vertical: str, sides: SideCache) -> bool:
     """Whether the lane ends at a cell memory blocked without contact (an obstacle inferred
     from a loop, or floor the boundary sweep covered) with floor left unswept between this
     lane and the next ones beyond the lane's end."""
@@ -207,18 +212,58 @@ def _needs_probe(robot: Robot, cell: Cell, vertical: str) -> bool:
     x, y = m.centre(cell)
     r = robot.params.radius
     sign = 1.0 if vertical == "N" else -1.0
+    if robot.params.short_probes:
+        # Unswept floor on a loop's obstacle side is obstacle: no scallop to sweep there.
+        return any(open_floor(robot.swept, robot.loops, x + dx * r, y + sign * dy * r, sides)
+                   for dx in PROBE_SAMPLE_ACROSS for dy in PROBE_SAMPLE_AHEAD)
     return any(not robot.swept.is_swept(x + dx * r, y + sign * dy * r)
                for dx in PROBE_SAMPLE_ACROSS for dy in PROBE_SAMPLE_AHEAD)
 
 
-def _probe(robot: Robot, cell: Cell, vertical: str) -> Behaviour[None]:
-    """Drive on along the lane until contact (at most a cell) and back to the cell centre:
-    the disc sweeps the scallops a lane ending at a cell centre leaves before the wall."""
+def reach_into(robot: Robot, cell: Cell, target: Cell, sides: SideCache) -> float | None:
+    """How far to drive on from cell's centre towards target's (the cell past a lane's
+    end) for the disc to sweep the floor left in both squares, when target's holds a known
+    obstacle (a closed loop's obstacle side) and everything else there is swept; 0 when
+    nothing is left. None when that needs about the whole cell or nothing is known there:
+    then the drive goes on to contact."""
     m = robot.m
-    m.touched.add(step(cell, vertical))
+    half = 0.5 * m.cell_size
+    tx, ty = m.centre(target)
+    ahead_floor = square_floor(robot.swept, robot.loops, tx, ty, half, sides)
+    if ahead_floor is None or not ahead_floor.obstacle:
+        return None
+    x, y = m.centre(cell)
+    here_floor = square_floor(robot.swept, robot.loops, x, y, half, sides)
+    points = ahead_floor.open_points if here_floor is None else np.vstack(
+        (ahead_floor.open_points, here_floor.open_points))
+    if len(points) == 0:
+        return 0.0
+    r = robot.params.radius
+    dx = np.minimum(np.abs(points[:, 0] - x), r)
+    ahead = (points[:, 1] - y) * (1.0 if ty > y else -1.0)
+    # The centre must come within r of every point (those behind it are already swept).
+    need = float(np.max(ahead - np.sqrt(r * r - dx * dx)))
+    if need <= 0.0:
+        return 0.0
+    # One raster cell more against the raster's sampling.
+    need += robot.swept.cell
+    return need if need < m.cell_size - robot.swept.cell else None
+
+
+def _probe(robot: Robot, cell: Cell, vertical: str, sides: SideCache) -> Behaviour[None]:
+    """Drive on along the lane until contact (at most a cell, or as far as what is left
+    of the square ahead needs: reach_into) and back to the cell centre: the disc sweeps
+    the scallops a lane ending at a cell centre leaves before the wall."""
+    m = robot.m
+    ahead = step(cell, vertical)
+    m.touched.add(ahead)
+    reach = reach_into(robot, cell, ahead, sides) if robot.params.short_probes else None
+    if reach == 0.0:
+        return
     heading = math.pi / 2 if vertical == "N" else -math.pi / 2
-    obs = yield from robot.drive(heading, m.cell_size, "boustrophedon")
-    if not isinstance(obs, Bumped):
+    obs = yield from robot.drive(heading, m.cell_size if reach is None else reach,
+                                 "boustrophedon")
+    if reach is None and not isinstance(obs, Bumped):
         # The cell ahead is free (swept by the boundary mode, or the loop's claim was off).
         m.add(step(cell, vertical))
     yield from robot.drive_to(m.centre(cell), "boustrophedon")

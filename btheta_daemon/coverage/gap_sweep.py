@@ -55,7 +55,7 @@ ENTERED_SHARE = 0.1
 # The most travel (diameters, there and back) a gap is worth per raster cell it holds. A
 # raster cell is d^2 / 100; a paper-sized map is some 3500 cells of M, so one raster cell is
 # about 3e-6 of the area while a diameter is about 1e-3 of a typical path.
-GAP_TRIP_DIAMETERS_PER_CELL = 8.0
+GAP_TRIP_DIAMETERS_PER_CELL = 4.0
 # Metres beyond a distance limit by which two bounding boxes must lie apart before the
 # points in them are taken to lie beyond the limit without measuring (against rounding).
 BOX_SLACK = 1e-9
@@ -377,12 +377,19 @@ class GapSweep:
         return answer
 
     def _cover_on_new_grid(self) -> Behaviour[None]:
-        """B-Theta* on a grid anchored at the robot's position, the floor already swept
-        counting as covered; back to that position at the end."""
+        """B-Theta* on a grid anchored where the robot is, the floor already swept counting
+        as covered; back to that anchor at the end. The anchor is the nearest raster corner
+        (SweptMap.corner_near) the robot can drive to: where a drive onto a patch ends, on a
+        raster centre, the grid's lanes would leave a strip the raster counts unswept
+        between each pair, and a second cover would sweep the whole region again
+        (paper-400-03: 1483 d instead of 977)."""
         robot = self.planner.robot
         old = robot.m
         swept = robot.swept
-        new = ModelM(old.cell_size, origin=robot.xy, prior=lambda c, h: swept.square_swept(
+        origin = swept.corner_near(*robot.xy)
+        if isinstance((yield from robot.drive_to(origin, "boustrophedon")), Bumped):
+            origin = robot.xy
+        new = ModelM(old.cell_size, origin=origin, prior=lambda c, h: swept.square_swept(
             c[0], c[1], h) and swept.disc_swept(c[0], c[1], h))
         robot.m = new
         try:

@@ -160,3 +160,52 @@ def find_gaps(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], 
         gaps.append(Gap(swept.centre(int(rows[k]), int(cols[k])), size, points))
     gaps.sort(key=lambda g: (-g.cells, g.target))
     return gaps
+
+
+
+@dataclass(frozen=True, slots=True)
+class SquareFloor:
+    """What a square holds as far as the robot knows: its raster points left to sweep (not
+    swept, on no closed loop's obstacle side; planner frame, one row each) and whether
+    some of it lies on an obstacle side."""
+
+    open_points: npt.NDArray[np.float64]
+    obstacle: bool
+
+
+def square_floor(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
+                 cx: float, cy: float, half: float, cache: SideCache | None = None
+                 ) -> SquareFloor | None:
+    """The square's floor (SquareFloor); None when it is not wholly inside the raster. A
+    loop's polygon is the path of the disc's centre, so the floor between it and the
+    obstacle is swept and the rest of its obstacle side is obstacle."""
+    r0, c0 = swept.index(cx - half + 0.5 * swept.cell, cy - half + 0.5 * swept.cell)
+    r1, c1 = swept.index(cx + half - 0.5 * swept.cell, cy + half - 0.5 * swept.cell)
+    grid = swept.grid
+    if r0 < 0 or c0 < 0 or r1 >= grid.shape[0] or c1 >= grid.shape[1]:
+        return None
+    part = grid[r0:r1 + 1, c0:c1 + 1]
+    if loops:
+        obstacle = _side_mask(_sides(swept, loops, cache), (r0, r1 + 1, c0, c1 + 1)) & ~part
+    else:
+        obstacle = np.zeros_like(part)
+    rows, cols = np.nonzero(~part & ~obstacle)
+    points = np.column_stack((swept.x0 + (cols + c0 + 0.5) * swept.cell,
+                              swept.y0 + (rows + r0 + 0.5) * swept.cell))
+    return SquareFloor(points, bool(obstacle.any()))
+
+
+def on_obstacle_side(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
+                     x: float, y: float, cache: SideCache | None = None) -> bool:
+    """Whether the point lies on the obstacle side of some closed loop (inside the raster)."""
+    row, col = swept.index(x, y)
+    if not loops or not (0 <= row < swept.grid.shape[0] and 0 <= col < swept.grid.shape[1]):
+        return False
+    return bool(_side_mask(_sides(swept, loops, cache), (row, row + 1, col, col + 1))[0, 0])
+
+
+def open_floor(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
+               x: float, y: float, cache: SideCache | None = None) -> bool:
+    """Whether the point is on floor left to sweep: not swept and on no loop's obstacle
+    side."""
+    return not swept.is_swept(x, y) and not on_obstacle_side(swept, loops, x, y, cache)

@@ -36,6 +36,10 @@ class PlannerParams:
         motion swept (coverage/gaps.py); beyond the paper.
     loop_cells: after a boundary loop closes, mark blocked the cells whose centres lie on
         its obstacle side, so the boustrophedon does not bump into what it already knows.
+    short_probes: the drive on past a lane's end that sweeps the scallops before a wall
+        (boustrophedon._probe) goes only as far as the floor left there needs
+        (boustrophedon.reach_into) where the rest is swept or a closed loop's obstacle,
+        not on to contact, which sweeps the boundary mode's band again; beyond the paper.
     """
 
     diameter: float = DEFAULT_DIAMETER
@@ -48,6 +52,7 @@ class PlannerParams:
     max_boundary_diameters: float = 20_000.0
     gap_sweep: bool = True
     loop_cells: bool = True
+    short_probes: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.diameter) and self.diameter > 0.0):

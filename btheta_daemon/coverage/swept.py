@@ -70,6 +70,16 @@ class SweptMap:
     def centre(self, row: int, col: int) -> tuple[float, float]:
         return (self.x0 + (col + 0.5) * self.cell, self.y0 + (row + 0.5) * self.cell)
 
+    def corner_near(self, x: float, y: float) -> tuple[float, float]:
+        """The raster cell corner nearest the point. A grid of cells one diameter wide
+        centred there has its cell edges on raster cell edges; centred anywhere else, two
+        touching lanes of that grid may share their rim along a line of raster centres,
+        which neither claims (a centre must lie inside the disc), and a whole grid's lanes
+        then leave a strip of unswept raster between each pair."""
+        col = round((x - self.x0) / self.cell)
+        row = round((y - self.y0) / self.cell)
+        return (self.x0 + col * self.cell, self.y0 + row * self.cell)
+
     def _ensure(self, xmin: float, ymin: float, xmax: float, ymax: float) -> None:
         """Grow the raster (doubling) until it holds the box."""
         while True:

@@ -272,6 +272,15 @@ class Daemon:
             "actions": self.actions, "frames": self.pilot.frames,
             "stream": dataclasses.asdict(self.conn.parser.stats)})
         self.recorder.note(now, "info", f"run ended: {reason}")
+        gave_up = self.planner.stats.boundary_aborts
+        if self.finished and gave_up:
+            # The planner only knows the free side of boundaries whose loop closed: floor
+            # beyond a follow that gave up may never have been looked for.
+            message = (f"{gave_up} boundary follow(s) gave up before closing their loop; "
+                       "floor near them may be missed")
+            self.recorder.note(now, "warning", message)
+            log.warning("run finished with open boundaries", run_id=self.run_id,
+                        boundary_follows_given_up=gave_up)
         self.state = "finished" if self.finished else "stopped"
 
     def _result(self, reason: str, wall: float) -> RunResult:

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from btheta_daemon.coverage.gaps import SideCache, find_gaps, obstacle_side
+from btheta_daemon.coverage.gaps import (
+    SideCache,
+    find_gaps,
+    obstacle_side,
+    open_floor,
+    square_floor,
+)
 from btheta_daemon.coverage.swept import SweptMap
 
 D = 0.34
@@ -82,3 +88,22 @@ def test_an_obstacle_inside_a_loop_is_left_out() -> None:
     inside = find_gaps(swept, [(ring, "rdbm")])
     assert len(inside) == 1
     assert inside[0].cells * swept.cell ** 2 >= (1.0 - D) ** 2 * 0.9
+
+
+def test_a_square_holds_open_floor_only_off_the_swept_and_the_obstacle_side() -> None:
+    """Where the missing lane's strip is, a square holds floor left to sweep; astride the
+    loop at the north wall it holds obstacle and the swept band, nothing to sweep; with no
+    loop known, the unswept outside counts as open."""
+    swept = _room_swept()
+    loops = [(LOOP, "ldbm")]
+    strip = square_floor(swept, loops, 3 * D - R, 1.0, R)
+    assert strip is not None and not strip.obstacle and len(strip.open_points) > 0
+    assert np.all(np.abs(strip.open_points[:, 0] - (3 * D - R)) <= R)
+    wall = square_floor(swept, loops, D, SIDE + R, R)
+    assert wall is not None and wall.obstacle and len(wall.open_points) == 0
+    unknown = square_floor(swept, [], D, SIDE + R, R)
+    assert unknown is not None and not unknown.obstacle and len(unknown.open_points) > 0
+    assert open_floor(swept, loops, 3 * D - R, 1.0)
+    assert not open_floor(swept, loops, D, SIDE + R + 0.05)
+    assert open_floor(swept, [], D, SIDE + R + 0.05)
+    assert square_floor(swept, loops, 1000.0, 0.0, R) is None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -62,6 +63,43 @@ def test_a_passage_barely_wider_than_the_robot_is_gone_through(passage: float) -
     report = judge(world, run.trajectory, (start.x, start.y), RADIUS)
     assert report.coverage >= 0.99
     assert report.max_penetration_m <= 1e-9
+
+
+def test_the_half_behind_a_narrow_passage_is_swept_once() -> None:
+    """The half M's lattice cannot enter is covered on a grid of its own, once: its lanes
+    leave no strip unswept between them, so no second cover follows and the run is hardly
+    longer than through a passage the lattice enters (0.55 m). Grids laid where a drive
+    onto a patch ended (a raster centre) cost 2.5 times as much."""
+    lengths = {}
+    for passage in (0.42, 0.55):
+        world = room(4.0, 2.0, boxes=[(1.4, 0.02 + passage, 1.6, 2.1)])
+        start = Pose(0.5, 1.0, 0.0)
+        run = run_ideal(world, start, PARAMS, seed=0, max_actions=40_000)
+        report = judge(world, run.trajectory, (start.x, start.y), RADIUS)
+        assert report.coverage >= 0.999
+        lengths[passage] = report.path_length_d
+        assert run.stats.gap_visits == (1 if passage < 0.5 else 0)
+    assert lengths[0.42] <= 1.1 * lengths[0.55]
+
+
+@pytest.mark.parametrize(("height", "start"), [(2.1, Pose(0.5, 1.0, 0.0)),
+                                               (2.0, Pose(0.6, 0.85, 0.0))])
+def test_probes_past_a_lane_end_stop_where_the_floor_left_ends(height: float, start: Pose
+                                                               ) -> None:
+    """In a bare room whose walls lie off M's lattice, the drive on past each lane's end
+    (to sweep the scallops before the wall) goes only as far as the unswept floor there
+    needs, not on into the band the wall's boundary loop swept: the same coverage for a
+    shorter path."""
+    world = room(3.0, height)
+    reports = {}
+    for short in (True, False):
+        run = run_ideal(world, start, dataclasses.replace(PARAMS, short_probes=short), seed=0)
+        assert run.finished
+        reports[short] = judge(world, run.trajectory, (start.x, start.y), RADIUS)
+    assert reports[True].coverage >= 0.999
+    assert reports[True].coverage >= reports[False].coverage - 1e-4
+    assert reports[True].path_length_d <= 0.97 * reports[False].path_length_d
+    assert reports[True].max_penetration_m <= 1e-9
 
 
 def test_a_run_is_deterministic_for_a_seed() -> None:

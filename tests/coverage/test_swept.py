@@ -127,3 +127,28 @@ def test_queries_between_sweeps_answer_as_if_every_sweep_were_marked_at_once(
                 assert deferred.disc_swept(*q, D / 4) == marked.disc_swept(*q, D / 4)
         x, y = nx, ny
     assert (deferred.grid == marked.grid).all()
+
+
+def _lanes_leave_a_strip(swept: SweptMap, x: float, y: float) -> bool:
+    """Whether two touching lanes d apart, the first along x, leave raster between them
+    unswept (checked over the lanes' middle stretch)."""
+    swept.sweep(x, y - 1.0, x, y + 1.0)
+    swept.sweep(x + D, y - 1.0, x + D, y + 1.0)
+    return not swept.square_swept(x + D / 2, y, D / 2)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0))
+def test_lanes_of_a_grid_centred_on_a_raster_corner_leave_no_strip(x: float, y: float) -> None:
+    swept = SweptMap(D)
+    cx, cy = swept.corner_near(x, y)
+    assert np.hypot(cx - x, cy - y) <= swept.cell / np.sqrt(2) + 1e-12
+    assert not _lanes_leave_a_strip(swept, cx, cy)
+
+
+def test_lanes_of_a_grid_centred_on_a_raster_centre_leave_a_strip() -> None:
+    """Why the gap sweep lays its grids on raster corners: on a raster centre (where a
+    drive onto a patch's point ends) the shared rim runs along a row of centres."""
+    swept = SweptMap(D)
+    cx, cy = swept.centre(300, 300)
+    assert _lanes_leave_a_strip(swept, cx, cy)

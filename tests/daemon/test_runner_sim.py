@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import os
 import signal
 from pathlib import Path
@@ -137,3 +138,21 @@ async def test_silent_robot_ends_the_run(world: WorldMap) -> None:
     silent = outcome.result.events[0]
     assert 3.0 < silent.time <= 3.0 + 0.1 + 0.05  # noticed within the 100 ms budget
     assert outcome.result.reason.startswith("link_lost")
+
+
+async def test_a_run_with_a_follow_that_gave_up_says_so(world: WorldMap, tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch
+                                                         ) -> None:
+    """A finished run whose planner gave up a boundary follow (here: follows capped at two
+    diameters) logs a warning: the floor beyond it was never looked for."""
+    from btheta_daemon.daemon import session as session_module
+
+    plain = session_module.planner_params
+    monkeypatch.setattr(session_module, "planner_params", lambda config: dataclasses.replace(
+        plain(config), max_boundary_diameters=2.0))
+    session = SimSession(Config(), world, log_dir=tmp_path / "runs")
+    outcome = await session.run()
+    assert outcome.result.stats is not None and outcome.result.stats.boundary_aborts > 0
+    notes = [str(e.obj) for e in read_log(outcome.log_paths[0]) if e.topic == "/log"]
+    assert outcome.result.finished
+    assert any("gave up before closing" in note for note in notes)
