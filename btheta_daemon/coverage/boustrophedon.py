@@ -89,6 +89,7 @@ class Mover:
         self.on_boundary_done = on_boundary_done
         self.memory = BoundaryMemory(robot.params.radius)
         self._follows = 0
+        # Each closed loop's polygon filled once (gaps.py); the gap sweep reads it too.
         self.sides: SideCache = {}
 
     def move(self, cell: Cell, target: Cell, kind: MotionKind) -> Behaviour[bool]:
@@ -212,11 +213,14 @@ def _needs_probe(robot: Robot, cell: Cell, vertical: str, sides: SideCache) -> b
     x, y = m.centre(cell)
     r = robot.params.radius
     sign = 1.0 if vertical == "N" else -1.0
-    if robot.params.short_probes:
-        # Unswept floor on a loop's obstacle side is obstacle: no scallop to sweep there.
-        return any(open_floor(robot.swept, robot.loops, x + dx * r, y + sign * dy * r, sides)
-                   for dx in PROBE_SAMPLE_ACROSS for dy in PROBE_SAMPLE_AHEAD)
-    return any(not robot.swept.is_swept(x + dx * r, y + sign * dy * r)
+
+    def left(px: float, py: float) -> bool:
+        if robot.params.short_probes:
+            # Unswept floor on a loop's obstacle side is obstacle: no scallop to sweep there.
+            return open_floor(robot.swept, robot.loops, px, py, sides)
+        return not robot.swept.is_swept(px, py)
+
+    return any(left(x + dx * r, y + sign * dy * r)
                for dx in PROBE_SAMPLE_ACROSS for dy in PROBE_SAMPLE_AHEAD)
 
 
@@ -265,5 +269,5 @@ def _probe(robot: Robot, cell: Cell, vertical: str, sides: SideCache) -> Behavio
                                  "boustrophedon")
     if reach is None and not isinstance(obs, Bumped):
         # The cell ahead is free (swept by the boundary mode, or the loop's claim was off).
-        m.add(step(cell, vertical))
+        m.add(ahead)
     yield from robot.drive_to(m.centre(cell), "boustrophedon")

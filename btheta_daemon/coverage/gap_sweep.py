@@ -73,7 +73,7 @@ class GapSweep:
 
     def __init__(self, planner: BThetaPlanner) -> None:
         self.planner = planner
-        self._sides: SideCache = {}
+        self._sides: SideCache = planner.mover.sides
         self._memo = PathMemo()
         # The last searches over swept floor: where from, over what mask, the answer.
         self._searches: list[tuple[tuple[object, ...], np.ndarray, Reach | None]] = []

@@ -162,7 +162,6 @@ def find_gaps(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], 
     return gaps
 
 
-
 @dataclass(frozen=True, slots=True)
 class SquareFloor:
     """What a square holds as far as the robot knows: its raster points left to sweep (not
@@ -179,12 +178,11 @@ def square_floor(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]
     """The square's floor (SquareFloor); None when it is not wholly inside the raster. A
     loop's polygon is the path of the disc's centre, so the floor between it and the
     obstacle is swept and the rest of its obstacle side is obstacle."""
-    r0, c0 = swept.index(cx - half + 0.5 * swept.cell, cy - half + 0.5 * swept.cell)
-    r1, c1 = swept.index(cx + half - 0.5 * swept.cell, cy + half - 0.5 * swept.cell)
-    grid = swept.grid
-    if r0 < 0 or c0 < 0 or r1 >= grid.shape[0] or c1 >= grid.shape[1]:
+    box = swept.square_box(cx, cy, half)
+    if box is None:
         return None
-    part = grid[r0:r1 + 1, c0:c1 + 1]
+    r0, c0, r1, c1 = box
+    part = swept.grid[r0:r1 + 1, c0:c1 + 1]
     if loops:
         obstacle = _side_mask(_sides(swept, loops, cache), (r0, r1 + 1, c0, c1 + 1)) & ~part
     else:

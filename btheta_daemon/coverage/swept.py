@@ -222,13 +222,23 @@ class SweptMap:
         self._mark_pending()
         return bool(self._grid[row, col])
 
-    def square_swept(self, cx: float, cy: float, half: float) -> bool:
-        """True when every raster cell centred inside the square is swept."""
+    def square_box(self, cx: float, cy: float, half: float
+                   ) -> tuple[int, int, int, int] | None:
+        """The first row and column and the last row and column of the raster cells centred
+        inside the square; None when the square is not wholly inside the raster."""
         r0, c0 = self.index(cx - half + 0.5 * self.cell, cy - half + 0.5 * self.cell)
         r1, c1 = self.index(cx + half - 0.5 * self.cell, cy + half - 0.5 * self.cell)
         rows, cols = self._grid.shape
         if r0 < 0 or c0 < 0 or r1 >= rows or c1 >= cols:
+            return None
+        return r0, c0, r1, c1
+
+    def square_swept(self, cx: float, cy: float, half: float) -> bool:
+        """True when every raster cell centred inside the square is swept."""
+        box = self.square_box(cx, cy, half)
+        if box is None:
             return False
+        r0, c0, r1, c1 = box
         if self._grid[r0:r1 + 1, c0:c1 + 1].all():
             return True
         if not self._pending_within(r0, c0, r1, c1):
