@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 from btheta_daemon.coverage.actions import Bumped
 from btheta_daemon.coverage.boundary_mode import BoundaryMode
 from btheta_daemon.coverage.boustrophedon import boustrophedon
-from btheta_daemon.coverage.gaps import Gap, SideCache, find_gaps
+from btheta_daemon.coverage.gaps import Gap, find_gaps
 from btheta_daemon.coverage.margin_way import margin_way
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.path_memo import PathMemo, box, box_gap, run_of, until_count
@@ -73,7 +73,6 @@ class GapSweep:
 
     def __init__(self, planner: BThetaPlanner) -> None:
         self.planner = planner
-        self._sides: SideCache = planner.mover.sides
         self._memo = PathMemo()
         # The last searches over swept floor: where from, over what mask, the answer.
         self._searches: list[tuple[tuple[object, ...], np.ndarray, Reach | None]] = []
@@ -98,11 +97,13 @@ class GapSweep:
         tried: set[tuple[int, int]] = set()
         # Anchors the robot could not get to: the patch is aimed at from another cell.
         failed: set[Cell] = set()
+        # The loops' polygons the boustrophedon filled already.
+        sides = self.planner.mover.sides
         while True:
             anchors: dict[Cell, list[tuple[tuple[int, int], Gap]]] = {}
             reach = sorted(_reachable(robot.m, here) - failed)
             tree = cKDTree(np.asarray([robot.m.centre(c) for c in reach])) if reach else None
-            for found in find_gaps(robot.swept, robot.loops, cache=self._sides):
+            for found in find_gaps(robot.swept, robot.loops, cache=sides):
                 key = robot.swept.index(*found.target)
                 if key in tried:
                     continue
