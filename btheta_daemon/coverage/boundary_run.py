@@ -59,10 +59,11 @@ class BoundaryMemory:
                         return True
         return False
 
-    def beyond(self, x: float, y: float) -> bool:
+    def beyond(self, x: float, y: float, facing: float | None = None) -> bool:
         """Whether the point lies on the obstacle side of a followed boundary, within
         BEYOND_RADII of a centre of its path: a cell centred there is out of reach (the
-        centre path is where the disc touched), even where no loop closed to say so."""
+        centre path is where the disc touched), even where no loop closed to say so. With
+        facing (radians), only where the wall lay within SAME_SIDE of that direction."""
         kx, ky = self._key(x, y)
         reach = BEYOND_RADII * self.radius
         for gx in range(kx - 2, kx + 3):
@@ -70,7 +71,8 @@ class BoundaryMemory:
                 for px, py, pw, _ in self._grid.get((gx, gy), ()):
                     dx, dy = x - px, y - py
                     if dx * dx + dy * dy <= reach * reach and (
-                            dx * math.cos(pw) + dy * math.sin(pw)) > 0.0:
+                            dx * math.cos(pw) + dy * math.sin(pw)) > 0.0 and (
+                            facing is None or abs(wrap_angle(pw - facing)) <= SAME_SIDE):
                         return True
         return False
 

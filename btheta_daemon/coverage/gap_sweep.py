@@ -6,6 +6,10 @@ Small patches are driven onto from the nearest reachable covered cell; large one
 M's grid could not reach, e.g. behind a passage narrower than two cells) are covered with
 B-Theta* on a grid laid where the robot is. A patch is only visited when the trip is worth
 it: at most GAP_TRIP_DIAMETERS_PER_CELL diameters of travel per raster cell it holds.
+
+Once a boundary follow gave up, the followed boundaries no longer bound all the floor left:
+the edges of unswept floor where the robot touched nothing (frontiers, gaps.find_frontiers)
+are explored too, by driving on into them and covering what lies beyond.
 """
 
 from __future__ import annotations
@@ -22,13 +26,14 @@ from scipy.spatial import cKDTree
 from btheta_daemon.coverage.actions import Bumped
 from btheta_daemon.coverage.boundary_mode import BoundaryMode
 from btheta_daemon.coverage.boustrophedon import boustrophedon
-from btheta_daemon.coverage.gaps import Gap, find_gaps
+from btheta_daemon.coverage.gaps import Gap, find_frontiers, find_gaps
 from btheta_daemon.coverage.margin_way import margin_way
 from btheta_daemon.coverage.model_m import Cell, ModelM
 from btheta_daemon.coverage.path_memo import PathMemo, box, box_gap, run_of, until_count
 from btheta_daemon.coverage.robot import Behaviour
 from btheta_daemon.coverage.route_follow import WayIn, follow_route, other_side, rest_after
 from btheta_daemon.coverage.sweep_cells import mark_obstacle_cells
+from btheta_daemon.coverage.swept import SweptMap
 from btheta_daemon.coverage.swept_route import Reach, reach, shortcut, strict_mask
 
 if TYPE_CHECKING:
@@ -62,6 +67,20 @@ BOX_SLACK = 1e-9
 # Searches over swept floor kept (each some megabytes): visits from one cell alternate
 # between a few masks.
 SEARCHES_KEPT = 3
+# A frontier (edge cells of unswept floor nothing explains) counts once it has this many
+# raster cells: a passage the disc could use is ten wide.
+FRONTIER_MIN_CELLS = 3
+# An edge cell within this many radii of a contact is explained: the robot touched
+# something there (the contact's position is known to about a radius from the bumper side).
+CONTACT_CLEAR_RADII = 1.0
+# A frontier is driven onto from the nearest place within this many diameters of it where
+# the disc stood on swept floor.
+APPROACH_DIAMETERS = 2.0
+# A contact explains an edge cell when the direction to it from the centre lies within this
+# (radians) of the direction across the edge there.
+CONTACT_FACING = math.radians(60.0)
+# The most frontiers one run explores (each may start a cover of its own).
+MAX_FRONTIER_VISITS = 200
 # Covered cells (the nearest first) tried as the way home over swept floor's goal.
 HOME_TRIES = 3
 # Shortcuts kept (a few ways in per search).
@@ -97,19 +116,25 @@ class GapSweep:
         tried: set[tuple[int, int]] = set()
         # Anchors the robot could not get to: the patch is aimed at from another cell.
         failed: set[Cell] = set()
-        # The loops' polygons the boustrophedon filled already.
-        sides = self.planner.mover.sides
+        # The patches that are frontiers (explored, not swept), by their key.
+        fronts: set[tuple[int, int]] = set()
         while True:
             anchors: dict[Cell, list[tuple[tuple[int, int], Gap]]] = {}
             reach = sorted(_reachable(robot.m, here) - failed)
             tree = cKDTree(np.asarray([robot.m.centre(c) for c in reach])) if reach else None
-            for found in find_gaps(robot.swept, robot.loops, cache=sides):
+            for found, frontier in self._patches(len(fronts)):
                 key = robot.swept.index(*found.target)
                 if key in tried:
                     continue
+                if frontier:
+                    fronts.add(key)
                 aimed = self._anchor(found, reach, tree)
                 if aimed is None:
                     aimed = self._loop_anchor(found, reach, tree)
+                if aimed is None and frontier and tree is not None:
+                    # Floor a cover on a grid of its own swept may lie far from every
+                    # cell of M: the way over swept floor from the nearest one gets there.
+                    aimed = (reach[int(tree.query(found.target)[1])], found)
                 if aimed is None:
                     tried.add(key)
                 else:
@@ -133,10 +158,68 @@ class GapSweep:
                 tried.update(key for key, _ in anchors[result.goal])
             else:
                 failed.add(result.goal)
-            for _, gap in anchors.get(here, []):
+            for key, gap in anchors.get(here, []):
+                if key in fronts:
+                    yield from self._explore(here, gap)
                 # An earlier visit (a large patch's cover) may have swept this one.
-                if self._swept_share(gap) < SWEPT_ALREADY:
+                elif self._swept_share(gap) < SWEPT_ALREADY:
                     yield from self._visit(here, gap)
+
+    def _patches(self, explored: int) -> list[tuple[Gap, bool]]:
+        """The patches to visit, each with whether it is a frontier: those only once a
+        boundary follow gave up (else every boundary is known) and while fewer than
+        MAX_FRONTIER_VISITS were explored."""
+        robot = self.planner.robot
+        # The loops' polygons the boustrophedon filled already.
+        sides = self.planner.mover.sides
+        found = [(gap, False) for gap in find_gaps(robot.swept, robot.loops, cache=sides)]
+        if (self.planner.params.frontiers and robot.stats.boundary_aborts > 0
+                and explored < MAX_FRONTIER_VISITS):
+            found += [(gap, True) for gap in find_frontiers(
+                robot.swept, robot.loops, self._explained, FRONTIER_MIN_CELLS, sides)]
+        return found
+
+    def _explained(self, points: np.ndarray, across: np.ndarray) -> np.ndarray:
+        """Which edge points the robot found obstacle at: near a contact, or on the obstacle
+        side of a followed boundary (closed or not), with the obstacle ahead across the
+        edge (within CONTACT_FACING) and not to one side, as in a passage's mouth."""
+        robot = self.planner.robot
+        clear = np.zeros(len(points), dtype=bool)
+        if robot.contacts:
+            contacts = np.asarray(robot.contacts)
+            near = cKDTree(contacts[:, :2]).query_ball_point(
+                points, CONTACT_CLEAR_RADII * robot.params.radius)
+            for k, found in enumerate(near):
+                if found:
+                    turn = np.angle(np.exp(1j * (contacts[found, 2] - across[k])))
+                    clear[k] = bool(np.any(np.abs(turn) <= CONTACT_FACING))
+        memory = self.planner.mover.memory
+        for k in np.flatnonzero(~clear).tolist():
+            clear[k] = memory.beyond(float(points[k, 0]), float(points[k, 1]),
+                                     float(across[k]))
+        return clear
+
+    def _explore(self, here: Cell, gap: Gap) -> Behaviour[None]:
+        """From cell here onto a frontier's target and on into it, then B-Theta* on a grid
+        laid there: what lies beyond is unknown, obstacle (the bump explains the frontier)
+        or floor (the cover sweeps it). The way there runs over swept floor to the centre
+        nearest the target whose disc lies in swept floor, else along a followed boundary
+        (its band is no wider than the disc)."""
+        yield from self._go_home()
+        robot = self.planner.robot
+        approach = _approach(robot.swept, robot.params.radius, gap.target)
+        way = None if approach is None else margin_way(
+            robot.swept, robot.params.radius, robot.m.centre(here), np.asarray([approach]))
+        routes = [WayIn(*way)] if way is not None else self._loop_routes(here, gap)
+        if not routes:
+            return
+        robot.stats.gap_visits += 1
+        route = routes[0]
+        arrived = yield from follow_route(robot, route.points, "backtracking", route.side)
+        if arrived:
+            yield from robot.drive_to(gap.target, "boustrophedon")
+            yield from self._cover_on_new_grid()
+        self._queue_home(here, route, arrived, self._tolerant_follow)
 
     def _budget(self, gaps: Iterable[Gap]) -> float:
         """The most travel (metres) the patches are worth."""
@@ -487,6 +570,21 @@ class GapSweep:
             point = (float(gap.points[k, 0]), float(gap.points[k, 1]))
             return reach[cell], Gap(point, gap.cells, gap.points)
         return None
+
+
+def _approach(swept: SweptMap, radius: float, target: tuple[float, float]
+              ) -> tuple[float, float] | None:
+    """The raster centre nearest target whose disc lies in swept floor (a cell to spare):
+    where the robot can stand to drive onto the target (within APPROACH_DIAMETERS)."""
+    mask = strict_mask(swept, radius, target, APPROACH_DIAMETERS * 2.0 * radius)
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return None
+    xs = swept.x0 + (cols + 0.5) * swept.cell
+    ys = swept.y0 + (rows + 0.5) * swept.cell
+    k = int(np.argmin(np.hypot(xs - target[0], ys - target[1])))
+    return (float(xs[k]), float(ys[k]))
+
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:
     """The cells of M 8-connected to start through M (start itself included)."""

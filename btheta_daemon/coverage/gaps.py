@@ -5,12 +5,13 @@ Boustrophedon cells are squares but the disc is round: where four cells meet and
 crossed the corner, or where a lane ended short of the band the boundary mode swept, a patch
 stays dirty. The robot knows where its disc went (odometry, `SweptMap`) and which side of
 each followed boundary the obstacle is on (the loop's sense and its mode), so it can list
-these patches without any sensor it lacks, and drive its centre onto each.
+these patches without any sensor it lacks, and drive its centre onto each. Where a follow
+gave up, it also lists the edges of unswept floor that no contact explains (frontiers).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -115,28 +116,31 @@ def _search_box(grid: BoolGrid, sides: list[tuple[int, int, BoolGrid, bool]]) ->
             max(int(first[1]), 0), min(int(end[1]), grid.shape[1]))
 
 
-def find_gaps(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
-              min_cells: int = 1, cache: SideCache | None = None) -> list[Gap]:
-    """The unswept patches on the free side of every loop, largest first.
-
-    Patches touching the raster's edge are unbounded (no loop closes them off) and left out.
-    cache keeps each loop's polygon between calls (the loops' lists must outlive it). Only
-    the box round the swept floor and the loops is searched (the raster grows by doubling
-    and may be several times larger).
-    """
+def _components(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
+                cache: SideCache | None) -> tuple[Box, npt.NDArray[np.int32], int,
+                                                  npt.NDArray[np.int32]] | None:
+    """The unswept floor on the free side of every loop in the search box, labelled
+    (4-connected), with the labels that reach the box's edge (unbounded: 0 among them)."""
     sides = _sides(swept, loops, cache)
     box = _search_box(swept.grid, sides)
     if box is None:
-        return []
+        return None
     b0, b1, d0, d1 = box
     free = ~swept.grid[b0:b1, d0:d1] & ~_side_mask(sides, box)
     labels, count = ndimage.label(free)
-    if count == 0:
-        return []
-    edge = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    edge = np.unique(np.concatenate([[0], labels[0], labels[-1], labels[:, 0],
+                                     labels[:, -1]]))
+    return box, labels, count, edge
+
+
+def _patches(swept: SweptMap, box: Box, labels: npt.NDArray[np.int32], count: int,
+             keep_label: npt.NDArray[np.bool_], min_cells: int) -> list[Gap]:
+    """One Gap per kept label (keep_label[label]) of at least min_cells cells, aimed at its
+    cell nearest its mean, largest first."""
+    b0, _, d0, _ = box
     rows, cols = np.nonzero(labels)
     lab = labels[rows, cols]
-    keep = ~np.isin(lab, edge)
+    keep = keep_label[lab]
     rows, cols, lab = rows[keep] + b0, cols[keep] + d0, lab[keep]
     if lab.size == 0:
         return []
@@ -160,6 +164,68 @@ def find_gaps(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], 
         gaps.append(Gap(swept.centre(int(rows[k]), int(cols[k])), size, points))
     gaps.sort(key=lambda g: (-g.cells, g.target))
     return gaps
+
+
+def find_gaps(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
+              min_cells: int = 1, cache: SideCache | None = None) -> list[Gap]:
+    """The unswept patches on the free side of every loop, largest first.
+
+    Patches touching the raster's edge are unbounded (no loop closes them off) and left out.
+    cache keeps each loop's polygon between calls (the loops' lists must outlive it). Only
+    the box round the swept floor and the loops is searched (the raster grows by doubling
+    and may be several times larger).
+    """
+    found = _components(swept, loops, cache)
+    if found is None:
+        return []
+    box, labels, count, edge = found
+    keep_label = np.ones(count + 1, dtype=bool)
+    keep_label[edge] = False
+    return _patches(swept, box, labels, count, keep_label, min_cells)
+
+
+# Which of some edge points (planner frame, one row each) the robot has found obstacle at,
+# given the direction (radians) from the swept floor out across the edge at each.
+Explained = Callable[[npt.NDArray[np.float64], npt.NDArray[np.float64]], npt.NDArray[np.bool_]]
+# Raster cells over which the swept floor is smoothed for the direction across its edge.
+EDGE_SMOOTH_CELLS = 2.0
+
+
+def find_frontiers(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
+                   explained: Explained, min_cells: int = 1,
+                   cache: SideCache | None = None) -> list[Gap]:
+    """The edges of unswept floor on the free side of every loop where nothing explains
+    why the disc stopped there, as patches of edge cells, largest first.
+
+    Where a boundary follow gave up, no loop closes off the floor beyond it, and a passage
+    the lattice of M could not enter (narrower than two cells) leads to floor nothing
+    bounds (find_gaps leaves it out), or to floor that one patch with the inside of an
+    obstacle no loop claimed (whose visit aims at that inside and fails). Its mouth is
+    unswept floor next to swept floor that the robot never touched: an edge cell
+    (4-adjacent to a swept one) that `explained` does not clear. The direction across the
+    edge tells a wall ahead (touched head-on) from the sides of a passage, which the disc
+    touches too.
+    """
+    found = _components(swept, loops, cache)
+    if found is None:
+        return []
+    box, labels, _, _ = found
+    b0, b1, d0, d1 = box
+    edge_cells = (labels > 0) & ndimage.binary_dilation(swept.grid[b0:b1, d0:d1])
+    rows, cols = np.nonzero(edge_cells)
+    if rows.size == 0:
+        return []
+    points = np.column_stack((swept.x0 + (cols + d0 + 0.5) * swept.cell,
+                              swept.y0 + (rows + b0 + 0.5) * swept.cell))
+    # Down the smoothed swept floor's slope: from swept out across the edge.
+    smooth = ndimage.gaussian_filter(swept.grid[b0:b1, d0:d1].astype(float), EDGE_SMOOTH_CELLS)
+    d_row, d_col = np.gradient(smooth)
+    clear = explained(points, np.arctan2(-d_row[rows, cols], -d_col[rows, cols]))
+    edge_cells[rows[clear], cols[clear]] = False
+    fronts, fcount = ndimage.label(edge_cells, structure=np.ones((3, 3), dtype=bool))
+    keep_label = np.ones(fcount + 1, dtype=bool)
+    keep_label[0] = False
+    return _patches(swept, box, fronts, fcount, keep_label, min_cells)
 
 
 @dataclass(frozen=True, slots=True)

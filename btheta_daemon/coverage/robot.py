@@ -44,6 +44,10 @@ MIN_DRIVE = 1e-9
 SWEEP_CHORD_TOLERANCE = 2e-3
 # The most boundary drives one such stretch holds (bounds the work of checking it).
 SWEEP_CHORD_POINTS = 32
+# Where a bump's contact is taken to lie, off the heading (radians): the middle of the arc
+# the bumper closes for (front: within 15 degrees of the heading; left and right: from there
+# to a right angle).
+CONTACT_OFFSETS = {"front": 0.0, "left": math.radians(52.5), "right": -math.radians(52.5)}
 
 
 class PlanningAborted(Exception):  # noqa: N818 - control flow, never leaves the planner
@@ -75,6 +79,9 @@ class Robot:
         # Every boundary follow's whole centre path from its switch point (swept free, so
         # a way the robot can drive again in either direction).
         self.boundary_paths: list[list[tuple[float, float]]] = []
+        # Where the bumper touched something (planner frame), estimated from its side, and
+        # the direction from the centre to it (radians).
+        self.contacts: list[tuple[float, float, float]] = []
 
     @property
     def swept(self) -> SweptMap:
@@ -130,6 +137,10 @@ class Robot:
         if isinstance(obs, Bumped):
             length = obs.travelled
             path = _cut(path, length)
+            toward = obs.pose.theta + CONTACT_OFFSETS[obs.side]
+            r = self.params.radius
+            self.contacts.append((obs.pose.x + r * math.cos(toward),
+                                  obs.pose.y + r * math.sin(toward), toward))
         else:
             length = sum(math.dist(a, b) for a, b in pairwise(path)) if points else \
                 before.distance_to(obs.pose)

@@ -6,6 +6,7 @@ import numpy as np
 
 from btheta_daemon.coverage.gaps import (
     SideCache,
+    find_frontiers,
     find_gaps,
     obstacle_side,
     open_floor,
@@ -21,14 +22,14 @@ SIDE = 2.0
 LOOP = [(0.0, 0.0), (0.0, SIDE), (SIDE, SIDE), (SIDE, 0.0)]
 
 
-def _room_swept(sides: int = 4) -> SweptMap:
+def _room_swept(sides: int = 4, skip: int | None = 3) -> SweptMap:
     """The loop's first sides swept, and lanes a diameter apart across the room but for
-    one."""
+    one (skip)."""
     swept = SweptMap(D)
     for a, b in list(zip(LOOP, [*LOOP[1:], LOOP[0]], strict=True))[:sides]:
         swept.sweep(*a, *b)
     for k in range(1, 6):
-        if k != 3:
+        if k != skip:
             swept.sweep(k * D, 0.0, k * D, SIDE)
     return swept
 
@@ -107,3 +108,72 @@ def test_a_square_holds_open_floor_only_off_the_swept_and_the_obstacle_side() ->
     assert not open_floor(swept, loops, D, SIDE + R + 0.05)
     assert open_floor(swept, [], D, SIDE + R + 0.05)
     assert square_floor(swept, loops, 1000.0, 0.0, R) is None
+
+
+def _nothing(points: np.ndarray, across: np.ndarray) -> np.ndarray:
+    return np.zeros(len(points), dtype=bool)
+
+
+def test_the_edge_of_floor_no_loop_bounds_is_a_frontier_unless_explained() -> None:
+    """With no loop closed, the room's swept floor is edged all round by unswept floor: one
+    frontier hugging the swept floor. Edge cells the robot touched something at are
+    explained and split it; explained everywhere, none is left."""
+    swept = _room_swept(skip=None)
+    fronts = find_frontiers(swept, [], _nothing)
+    assert len(fronts) == 1
+    edge = fronts[0].points
+    # Every edge cell is 4-adjacent to swept floor and lies outside the room's band.
+    rows, cols = swept.indices(edge[:, 0], edge[:, 1])
+    grid = swept.grid
+    assert not grid[rows, cols].any()
+    assert (grid[rows + 1, cols] | grid[rows - 1, cols] | grid[rows, cols + 1]
+            | grid[rows, cols - 1]).all()
+    # (the distance to the square the loop's path runs round)
+    beyond = np.hypot(np.clip(-edge[:, 0], 0, None) + np.clip(edge[:, 0] - SIDE, 0, None),
+                      np.clip(-edge[:, 1], 0, None) + np.clip(edge[:, 1] - SIDE, 0, None))
+    assert (beyond >= R - swept.cell).all()
+    # The west side explained (touched there): what is left runs round the other three.
+    west = find_frontiers(swept, [], lambda p, _: p[:, 0] < 0.0)
+    assert len(west) == 1 and west[0].points[:, 0].min() >= 0.0
+    # Both the west and the east side: the north and south sides are frontiers apart.
+    assert len(find_frontiers(swept, [], lambda p, _: (p[:, 0] < 0.0) | (p[:, 0] > SIDE))) == 2
+    assert find_frontiers(swept, [], lambda p, _: np.ones(len(p), dtype=bool)) == []
+
+
+def test_the_direction_across_an_edge_points_out_of_the_swept_floor() -> None:
+    """What `explained` is given with each edge cell: the direction from the swept floor
+    out across the edge (west on the room's west side, north on its north side...)."""
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def record(points: np.ndarray, across: np.ndarray) -> np.ndarray:
+        seen.append((points, across))
+        return np.zeros(len(points), dtype=bool)
+
+    find_frontiers(_room_swept(skip=None), [], record)
+    points, across = seen[0]
+    mid = (np.abs(points[:, 0] - SIDE / 2) < SIDE / 4) | (np.abs(points[:, 1] - SIDE / 2)
+                                                           < SIDE / 4)
+    out = np.column_stack((np.cos(across), np.sin(across)))
+    centre = points - SIDE / 2
+    centre /= np.hypot(centre[:, 0], centre[:, 1])[:, None]
+    # Along the middle of each side: straight out of the room.
+    assert (np.sum(out[mid] * np.round(centre[mid]), axis=1) >= np.cos(np.radians(10))).all()
+
+
+def test_a_closed_loop_leaves_no_frontier_and_small_ones_are_dropped() -> None:
+    """The loop's obstacle side is no floor: no frontier round the room. A missing lane's
+    strip is edged by swept floor the robot touched nothing at: a frontier inside. An
+    explained edge leaves a short frontier that min_cells drops."""
+    swept = _room_swept(skip=None)
+    assert find_frontiers(swept, [(LOOP, "ldbm")], _nothing) == []
+    strip = find_frontiers(_room_swept(), [(LOOP, "ldbm")], _nothing)
+    assert len(strip) == 1
+    assert np.all(np.abs(strip[0].points[:, 0] - 3 * D) <= R)
+    gap = np.array([-R - 0.01, 1.0])
+
+    def all_but_a_bit(p: np.ndarray, across: np.ndarray) -> np.ndarray:
+        far: np.ndarray = np.hypot(p[:, 0] - gap[0], p[:, 1] - gap[1]) > 0.05
+        return far
+    short = find_frontiers(swept, [], all_but_a_bit)
+    assert len(short) == 1 and 1 <= short[0].cells <= 4
+    assert find_frontiers(swept, [], all_but_a_bit, min_cells=5) == []

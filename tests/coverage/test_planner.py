@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,10 +16,10 @@ from btheta_daemon.coverage.errors import PlanningError
 from btheta_daemon.coverage.params import PlannerParams
 from btheta_daemon.coverage.planner import BThetaPlanner
 from btheta_daemon.pose import Pose
-from btheta_daemon.sim.executor import run_ideal
+from btheta_daemon.sim.executor import IdealExecutor, run_ideal
 from btheta_daemon.sim.geometry import Clearance
 from btheta_daemon.sim.judge import judge
-from btheta_daemon.sim.world import WorldMap
+from btheta_daemon.sim.world import WorldMap, load_map
 from tests.coverage.worlds import RADIUS, room
 
 BOX_ROOM = room(3.0, 3.0, boxes=[(1.2, 1.2, 1.8, 1.8)])
@@ -80,6 +81,55 @@ def test_the_half_behind_a_narrow_passage_is_swept_once() -> None:
         lengths[passage] = report.path_length_d
         assert run.stats.gap_visits == (1 if passage < 0.5 else 0)
     assert lengths[0.42] <= 1.1 * lengths[0.55]
+
+
+def test_floor_behind_a_narrow_passage_is_found_when_every_follow_gives_up() -> None:
+    """Follows capped at two diameters never close, so no loop bounds the half behind the
+    0.42 m passage and M's lattice cannot enter it: only exploring the edge of unswept
+    floor the robot never touched finds it (37 % covered without)."""
+    world = room(4.0, 2.0, boxes=[(1.4, 0.44, 1.6, 2.1)])
+    start = Pose(0.5, 1.0, 0.0)
+    coverage = {}
+    for frontiers in (True, False):
+        params = dataclasses.replace(PARAMS, max_boundary_diameters=2.0, frontiers=frontiers)
+        run = run_ideal(world, start, params, seed=0, max_actions=100_000)
+        assert run.finished and run.stats.boundary_loops == 0
+        report = judge(world, run.trajectory, (start.x, start.y), RADIUS)
+        assert report.max_penetration_m <= 1e-9
+        coverage[frontiers] = report.coverage
+    assert coverage[True] >= 0.99
+    assert coverage[False] <= 0.5
+
+
+@pytest.mark.slow
+def test_a_paper_map_whose_follows_all_give_up_is_still_covered() -> None:
+    """paper-300-04 with every follow longer than ten diameters given up: the corner
+    behind the ellipse's pinch and the wedge that one unswept patch with the inside of an
+    obstacle no loop claimed are found from their edges (80.2 % covered without)."""
+    world = load_map(Path(__file__).resolve().parents[2] / "maps" / "paper-300-04.yaml")
+    assert world.start is not None
+    params = dataclasses.replace(PARAMS, diameter=0.34, max_boundary_diameters=10.0)
+    run = run_ideal(world, world.start, params, seed=0)
+    report = judge(world, run.trajectory, (world.start.x, world.start.y), params.radius)
+    assert run.finished and run.stats.boundary_loops == 0
+    assert report.coverage >= 0.99
+    assert report.max_penetration_m <= 1e-9
+
+
+def test_every_contact_the_robot_records_lies_at_an_obstacle() -> None:
+    """The contacts estimated from the bumper side lie within a radius's error of the
+    nearest obstacle (they explain frontiers)."""
+    planner = BThetaPlanner(PARAMS, seed=1)
+    executor = IdealExecutor(BOX_ROOM, START, RADIUS)
+    action = planner.first_action()
+    while not isinstance(action, Finished):
+        action = planner.step(executor.execute(action))
+    contacts = np.asarray(planner.robot.contacts)[:, :2] + np.array([START.x, START.y])
+    assert len(contacts) > 20
+    occupied = (np.argwhere(BOX_ROOM.occupied)[:, ::-1] + 0.5) * BOX_ROOM.resolution
+    nearest = np.min(np.hypot(contacts[:, None, 0] - occupied[None, :, 0],
+                              contacts[:, None, 1] - occupied[None, :, 1]), axis=1)
+    assert nearest.max() <= RADIUS
 
 
 @pytest.mark.parametrize(("height", "start"), [(2.1, Pose(0.5, 1.0, 0.0)),
