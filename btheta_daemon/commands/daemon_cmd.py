@@ -179,6 +179,8 @@ def summary_table(session: SimSession | RestartingSimSession, outcome: SimOutcom
         ("boundary follows", "-" if stats is None else (
             f"{stats.boundary_loops} closed, {stats.boundary_stops} stopped on a known "
             f"boundary, {stats.boundary_aborts} gave up")),
+        ("gap sweep", "-" if stats is None else (
+            f"{stats.gap_visits} patch visits, {stats.frontier_visits} frontiers explored")),
         ("actions", str(result.actions)),
         ("planner time", f"{result.planner_time:.2f} s"),
         ("wall time", f"{outcome.wall_time:.1f} s"),

@@ -176,7 +176,8 @@ class GapSweep:
         if (self.planner.params.frontiers and robot.stats.boundary_aborts > 0
                 and explored < MAX_FRONTIER_VISITS):
             found += [(gap, True) for gap in find_frontiers(
-                robot.swept, robot.loops, self._explained, FRONTIER_MIN_CELLS, sides)]
+                robot.swept, robot.loops, self._explained, FRONTIER_MIN_CELLS,
+                LARGE_GAP_CELLS, sides)]
         return found
 
     def _explained(self, points: np.ndarray, across: np.ndarray) -> np.ndarray:
@@ -213,7 +214,7 @@ class GapSweep:
         routes = [WayIn(*way)] if way is not None else self._loop_routes(here, gap)
         if not routes:
             return
-        robot.stats.gap_visits += 1
+        robot.stats.frontier_visits += 1
         route = routes[0]
         arrived = yield from follow_route(robot, route.points, "backtracking", route.side)
         if arrived:

@@ -192,7 +192,7 @@ EDGE_SMOOTH_CELLS = 2.0
 
 
 def find_frontiers(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]], str]],
-                   explained: Explained, min_cells: int = 1,
+                   explained: Explained, min_cells: int = 1, min_patch: int = 1,
                    cache: SideCache | None = None) -> list[Gap]:
     """The edges of unswept floor on the free side of every loop where nothing explains
     why the disc stopped there, as patches of edge cells, largest first.
@@ -204,14 +204,18 @@ def find_frontiers(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, floa
     unswept floor next to swept floor that the robot never touched: an edge cell
     (4-adjacent to a swept one) that `explained` does not clear. The direction across the
     edge tells a wall ahead (touched head-on) from the sides of a passage, which the disc
-    touches too.
+    touches too. Only the edges of patches of at least min_patch cells (and of unbounded
+    ones) count: the gap sweep drives onto smaller ones as they are.
     """
     found = _components(swept, loops, cache)
     if found is None:
         return []
-    box, labels, _, _ = found
+    box, labels, count, edge = found
     b0, b1, d0, d1 = box
-    edge_cells = (labels > 0) & ndimage.binary_dilation(swept.grid[b0:b1, d0:d1])
+    big = np.bincount(labels.ravel(), minlength=count + 1) >= min_patch
+    big[edge] = True
+    big[0] = False
+    edge_cells = big[labels] & ndimage.binary_dilation(swept.grid[b0:b1, d0:d1])
     rows, cols = np.nonzero(edge_cells)
     if rows.size == 0:
         return []

@@ -98,6 +98,7 @@ class StatsAccumulator:
     actions: int = 0
     truncated: bool = False
     gap_visits: int = 0
+    frontier_visits: int = 0
 
     def freeze(self, cells: int, blocked: int, boundary_squares: int) -> PlannerStats:
         return PlannerStats(
@@ -110,7 +111,8 @@ class StatsAccumulator:
             boundary_loops=self.boundary_loops, boundary_aborts=self.boundary_aborts,
             actions=self.actions, truncated=self.truncated, gap_visits=self.gap_visits,
             cells=cells, blocked=blocked,
-            boundary_squares=boundary_squares, boundary_stops=self.boundary_stops)
+            boundary_squares=boundary_squares, boundary_stops=self.boundary_stops,
+            frontier_visits=self.frontier_visits)
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,6 +140,8 @@ class PlannerStats:
     boundary_squares: int
     # Follows stopped because they ran along a boundary an earlier follow covered.
     boundary_stops: int = 0
+    # Frontiers the gap sweep explored (gap_sweep.GapSweep._explore).
+    frontier_visits: int = 0
 
     def length(self, kind: str) -> float:
         """The path length of one motion kind (metres)."""

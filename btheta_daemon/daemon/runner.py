@@ -275,12 +275,14 @@ class Daemon:
         gave_up = self.planner.stats.boundary_aborts
         if self.finished and gave_up:
             # The planner only knows the free side of boundaries whose loop closed: floor
-            # beyond a follow that gave up may never have been looked for.
+            # beyond a follow that gave up is only found from the edges of what was swept.
+            explored = self.planner.stats.frontier_visits
             message = (f"{gave_up} boundary follow(s) gave up before closing their loop; "
+                       f"{explored} frontier(s) explored for the floor beyond them, some "
                        "floor near them may be missed")
             self.recorder.note(now, "warning", message)
             log.warning("run finished with open boundaries", run_id=self.run_id,
-                        boundary_follows_given_up=gave_up)
+                        boundary_follows_given_up=gave_up, frontiers_explored=explored)
         self.state = "finished" if self.finished else "stopped"
 
     def _result(self, reason: str, wall: float) -> RunResult:

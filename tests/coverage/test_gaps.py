@@ -162,13 +162,18 @@ def test_the_direction_across_an_edge_points_out_of_the_swept_floor() -> None:
 
 def test_a_closed_loop_leaves_no_frontier_and_small_ones_are_dropped() -> None:
     """The loop's obstacle side is no floor: no frontier round the room. A missing lane's
-    strip is edged by swept floor the robot touched nothing at: a frontier inside. An
-    explained edge leaves a short frontier that min_cells drops."""
+    strip is edged by swept floor the robot touched nothing at: a frontier inside, unless
+    the strip is smaller than min_patch. An explained edge leaves a short frontier that
+    min_cells drops."""
     swept = _room_swept(skip=None)
     assert find_frontiers(swept, [(LOOP, "ldbm")], _nothing) == []
     strip = find_frontiers(_room_swept(), [(LOOP, "ldbm")], _nothing)
     assert len(strip) == 1
     assert np.all(np.abs(strip[0].points[:, 0] - 3 * D) <= R)
+    # The strip holds about 0.34 x 1.66 m, some 490 raster cells: a smaller patch than
+    # min_patch has no frontier (the gap sweep drives onto it as it is).
+    assert len(find_frontiers(_room_swept(), [(LOOP, "ldbm")], _nothing, min_patch=400)) == 1
+    assert find_frontiers(_room_swept(), [(LOOP, "ldbm")], _nothing, min_patch=600) == []
     gap = np.array([-R - 0.01, 1.0])
 
     def all_but_a_bit(p: np.ndarray, across: np.ndarray) -> np.ndarray:

@@ -80,6 +80,7 @@ def test_the_half_behind_a_narrow_passage_is_swept_once() -> None:
         assert report.coverage >= 0.999
         lengths[passage] = report.path_length_d
         assert run.stats.gap_visits == (1 if passage < 0.5 else 0)
+        assert run.stats.frontier_visits == 0
     assert lengths[0.42] <= 1.1 * lengths[0.55]
 
 
@@ -94,6 +95,7 @@ def test_floor_behind_a_narrow_passage_is_found_when_every_follow_gives_up() -> 
         params = dataclasses.replace(PARAMS, max_boundary_diameters=2.0, frontiers=frontiers)
         run = run_ideal(world, start, params, seed=0, max_actions=100_000)
         assert run.finished and run.stats.boundary_loops == 0
+        assert (run.stats.frontier_visits > 0) == frontiers
         report = judge(world, run.trajectory, (start.x, start.y), RADIUS)
         assert report.max_penetration_m <= 1e-9
         coverage[frontiers] = report.coverage

@@ -144,7 +144,8 @@ async def test_a_run_with_a_follow_that_gave_up_says_so(world: WorldMap, tmp_pat
                                                          monkeypatch: pytest.MonkeyPatch
                                                          ) -> None:
     """A finished run whose planner gave up a boundary follow (here: follows capped at two
-    diameters) logs a warning: the floor beyond it was never looked for."""
+    diameters) logs a warning: the floor beyond it was only looked for from the edges of
+    what was swept."""
     from btheta_daemon.daemon import session as session_module
 
     plain = session_module.planner_params
