@@ -130,10 +130,11 @@ class ModelM:
         return self.covered if self._prior is None else self
 
     def __contains__(self, cell: object) -> bool:
-        """M as the passable set of the backtracking search (eq. 11)."""
+        """M as the passable set of the backtracking search (eq. 11): a cell only swept
+        before the grid stops counting once the robot found its centre out of reach."""
         if cell in self.covered:
             return True
-        return isinstance(cell, tuple) and self._swept_before(cell)
+        return isinstance(cell, tuple) and cell not in self.blocked and self._swept_before(cell)
 
     def __len__(self) -> int:
         return len(self.covered)

@@ -8,6 +8,7 @@ remembered and the walk is searched again without it.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 from btheta_daemon.coverage.actions import Bumped
@@ -20,6 +21,8 @@ WALK_OFFSETS: tuple[Cell, ...] = (
 )
 # Give up after this many bumped steps in one walk.
 MAX_BUMPS = 32
+# A bump this close (diameters) to a cell's centre finds the centre itself out of reach.
+OUT_OF_REACH_DIAMETERS = 0.25
 
 
 def grid_path(model: ModelM, start: Cell, goal: Cell,
@@ -60,10 +63,18 @@ def walk_cells(robot: Robot, start: Cell, goal: Cell) -> Behaviour[Cell]:
         if path is None:
             return cell
         for nxt in path[1:]:
-            obs = yield from robot.drive_to(robot.m.centre(nxt), "backtracking")
+            centre = robot.m.centre(nxt)
+            obs = yield from robot.drive_to(centre, "backtracking")
             if isinstance(obs, Bumped):
                 bad.add((cell, nxt))
                 bad.add((nxt, cell))
+                if nxt not in robot.m.covered and math.dist(robot.xy, centre) <= (
+                        OUT_OF_REACH_DIAMETERS * robot.params.diameter):
+                    # A cell only swept before its grid (never stood on) whose centre the
+                    # disc touched something just short of: out of reach for every walk
+                    # and search from now on, not only this one (odometry drifts: the
+                    # sweep was recorded where the robot cannot get back to).
+                    robot.m.mark_blocked(nxt, touched=True)
                 yield from robot.drive_to(robot.m.centre(cell), "backtracking")
                 break
             cell = nxt
