@@ -581,10 +581,9 @@ def _approach(swept: SweptMap, radius: float, target: tuple[float, float]
     rows, cols = np.nonzero(mask)
     if rows.size == 0:
         return None
-    xs = swept.x0 + (cols + 0.5) * swept.cell
-    ys = swept.y0 + (rows + 0.5) * swept.cell
-    k = int(np.argmin(np.hypot(xs - target[0], ys - target[1])))
-    return (float(xs[k]), float(ys[k]))
+    points = swept.centres(rows, cols)
+    k = int(np.argmin(np.hypot(points[:, 0] - target[0], points[:, 1] - target[1])))
+    return (float(points[k, 0]), float(points[k, 1]))
 
 
 def _reachable(model: ModelM, start: Cell) -> set[Cell]:

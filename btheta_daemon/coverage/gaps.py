@@ -159,8 +159,7 @@ def _patches(swept: SweptMap, box: Box, labels: npt.NDArray[np.int32], count: in
         if size < min_cells:
             continue
         members = order[a:b]
-        points = np.column_stack((swept.x0 + (cols[members] + 0.5) * swept.cell,
-                                  swept.y0 + (rows[members] + 0.5) * swept.cell))
+        points = swept.centres(rows[members], cols[members])
         gaps.append(Gap(swept.centre(int(rows[k]), int(cols[k])), size, points))
     gaps.sort(key=lambda g: (-g.cells, g.target))
     return gaps
@@ -219,8 +218,7 @@ def find_frontiers(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, floa
     rows, cols = np.nonzero(edge_cells)
     if rows.size == 0:
         return []
-    points = np.column_stack((swept.x0 + (cols + d0 + 0.5) * swept.cell,
-                              swept.y0 + (rows + b0 + 0.5) * swept.cell))
+    points = swept.centres(rows + b0, cols + d0)
     # Down the smoothed swept floor's slope: from swept out across the edge.
     smooth = ndimage.gaussian_filter(swept.grid[b0:b1, d0:d1].astype(float), EDGE_SMOOTH_CELLS)
     d_row, d_col = np.gradient(smooth)
@@ -258,8 +256,7 @@ def square_floor(swept: SweptMap, loops: Sequence[tuple[list[tuple[float, float]
     else:
         obstacle = np.zeros_like(part)
     rows, cols = np.nonzero(~part & ~obstacle)
-    points = np.column_stack((swept.x0 + (cols + c0 + 0.5) * swept.cell,
-                              swept.y0 + (rows + r0 + 0.5) * swept.cell))
+    points = swept.centres(rows + r0, cols + c0)
     return SquareFloor(points, bool(obstacle.any()))
 
 

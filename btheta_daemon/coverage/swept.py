@@ -70,6 +70,12 @@ class SweptMap:
     def centre(self, row: int, col: int) -> tuple[float, float]:
         return (self.x0 + (col + 0.5) * self.cell, self.y0 + (row + 0.5) * self.cell)
 
+    def centres(self, rows: npt.NDArray[np.int64], cols: npt.NDArray[np.int64]
+                ) -> npt.NDArray[np.float64]:
+        """`centre` for many cells at once: one (x, y) row per cell."""
+        return np.column_stack((self.x0 + (cols + 0.5) * self.cell,
+                                self.y0 + (rows + 0.5) * self.cell))
+
     def corner_near(self, x: float, y: float) -> tuple[float, float]:
         """The raster cell corner nearest the point. A grid of cells one diameter wide
         centred there has its cell edges on raster cell edges; centred anywhere else, two
