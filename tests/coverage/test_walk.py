@@ -16,10 +16,12 @@ from btheta_daemon.pose import Pose
 D = 0.34
 
 
-def _walk(robot: Robot, goal: Cell, wall: tuple[float, float]) -> tuple[Cell, int]:
-    """Run walk_cells from (0, 0) to goal, answering drives as a world where the disc
-    stops 3 cm short of the point wall; returns the end cell and the bumps."""
-    walk = walk_cells(robot, (0, 0), goal)
+def _walk(robot: Robot, goal: Cell, wall: tuple[float, float] | list[tuple[float, float]],
+          start: Cell = (0, 0)) -> tuple[Cell, int]:
+    """Run walk_cells from start to goal, answering drives as a world where the disc
+    stops 3 cm short of each point of wall; returns the end cell and the bumps."""
+    walls = wall if isinstance(wall, list) else [wall]
+    walk = walk_cells(robot, start, goal)
     pose, bumps = robot.pose, 0
     obs: Observation | None = None
     try:
@@ -32,7 +34,7 @@ def _walk(robot: Robot, goal: Cell, wall: tuple[float, float]) -> tuple[Cell, in
             assert isinstance(action, Advance)
             tx = pose.x + action.distance * math.cos(pose.theta)
             ty = pose.y + action.distance * math.sin(pose.theta)
-            if math.dist((tx, ty), wall) < 1e-6:
+            if any(math.dist((tx, ty), w) < 1e-6 for w in walls):
                 short = action.distance - 0.03
                 pose = Pose(pose.x + short * math.cos(pose.theta),
                             pose.y + short * math.sin(pose.theta), pose.theta)
@@ -62,3 +64,21 @@ def test_a_bump_just_short_of_a_cell_only_swept_before_rules_it_out(stood_on: bo
     robot.pose = Pose(0.0, 0.0, 0.0)
     again, bumps = _walk(robot, (0, 2), wall=robot.m.centre((0, 1)))
     assert again == (0, 2) and bumps == (1 if stood_on else 0)
+
+
+def test_a_walk_bumps_at_most_once_per_cell_it_cannot_get_back_to() -> None:
+    """Odometry drifted: a whole column of cells the robot stood on now ends every drive
+    3 cm short of its centre (a wall closer than recorded). The walk to one of them goes
+    round each such cell after its first bump instead of trying every other way into it,
+    and stops when it bumps just short of the goal itself: no way in gets nearer. (Ways in
+    ruled out one by one took a daemon run 90 d per walk and its whole battery.)"""
+    robot = Robot(PlannerParams(diameter=D), 0)
+    robot.m = ModelM(D)
+    for i in range(2):
+        for j in range(8):
+            robot.m.add((i, j))
+    robot.pose = Pose(*robot.m.centre((1, 0)), 0.0)
+    column = [robot.m.centre((0, j)) for j in range(8)]
+    end, bumps = _walk(robot, (0, 6), wall=column, start=(1, 0))
+    assert end[0] == 1 and math.dist(robot.xy, robot.m.centre(end)) < 1e-6
+    assert bumps <= 7
