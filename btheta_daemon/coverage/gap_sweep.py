@@ -209,8 +209,10 @@ class GapSweep:
         yield from self._go_home()
         robot = self.planner.robot
         approach = _approach(robot.swept, robot.params.radius, gap.target)
+        # Frontiers are few and their floor may be a room: worth a way round anything.
         way = None if approach is None else margin_way(
-            robot.swept, robot.params.radius, robot.m.centre(here), np.asarray([approach]))
+            robot.swept, robot.params.radius, robot.m.centre(here), np.asarray([approach]),
+            whole=True)
         routes = [WayIn(*way)] if way is not None else self._loop_routes(here, gap)
         if not routes:
             return

@@ -30,21 +30,35 @@ WANTED_MARGIN_CELLS = 3.0
 # wins over one along a wall.
 MARGIN_PENALTY = 2.0
 # The search box around the start and the patch, in diameters (the way may have to go
-# round something outside the box that holds them).
+# round something outside the box that holds them: see margin_way's `whole`).
 BOX_PAD_DIAMETERS = 3.0
 # Line-of-sight samples per raster cell when the way is pulled tight.
 SAMPLES_PER_CELL = 2.0
 
 
 def margin_way(swept: SweptMap, radius: float, start: Point,
-               patch: npt.NDArray[np.float64]) -> tuple[float, list[Point]] | None:
+               patch: npt.NDArray[np.float64], whole: bool = False
+               ) -> tuple[float, list[Point]] | None:
     """The way from start (a centre the robot stood on) onto the patch (its raster
     points, planner frame) over swept floor and the patch, each step weighted by how much
     margin the disc keeps there; its points after start and its length in metres. None
-    when the patch cannot be reached that way."""
+    when the patch cannot be reached that way within the box round them, or anywhere
+    when whole (the way round an obstacle between them longer than the box is wide)."""
     if len(patch) == 0:
         return None
-    box = _Box(swept, np.vstack([patch, np.asarray([start])]), BOX_PAD_DIAMETERS * 2 * radius)
+    points = np.vstack([patch, np.asarray([start])])
+    boxed = _Box(swept, points, BOX_PAD_DIAMETERS * 2 * radius)
+    found = _way_in(boxed, swept, radius, start, patch)
+    if found is None and whole:
+        everywhere = _Box(swept, points, None)
+        if everywhere.shape != boxed.shape:
+            found = _way_in(everywhere, swept, radius, start, patch)
+    return found
+
+
+def _way_in(box: _Box, swept: SweptMap, radius: float, start: Point,
+            patch: npt.NDArray[np.float64]) -> tuple[float, list[Point]] | None:
+    """margin_way within box."""
     free = box.crop(swept.grid).copy()
     in_patch = np.zeros_like(free)
     pr, pc = box.local(patch[:, 0], patch[:, 1])
@@ -78,15 +92,24 @@ def margin_way(swept: SweptMap, radius: float, start: Point,
 
 
 class _Box:
-    """A window of the swept raster: the cells within pad of some point."""
+    """A window of the swept raster: the cells within pad of some point (all of them when
+    pad is None)."""
 
-    def __init__(self, swept: SweptMap, points: npt.NDArray[np.float64], pad: float) -> None:
+    def __init__(self, swept: SweptMap, points: npt.NDArray[np.float64], pad: float | None
+                 ) -> None:
         self.swept = swept
         rows, cols = swept.grid.shape
+        if pad is None:
+            self.r0, self.c0, self.r1, self.c1 = 0, 0, rows, cols
+            return
         r0, c0 = swept.index(float(points[:, 0].min()) - pad, float(points[:, 1].min()) - pad)
         r1, c1 = swept.index(float(points[:, 0].max()) + pad, float(points[:, 1].max()) + pad)
         self.r0, self.c0 = max(r0, 0), max(c0, 0)
         self.r1, self.c1 = min(r1 + 1, rows), min(c1 + 1, cols)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.r1 - self.r0, self.c1 - self.c0)
 
     def crop(self, grid: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
         return grid[self.r0:self.r1, self.c0:self.c1]

@@ -86,3 +86,30 @@ def test_a_patch_no_swept_floor_leads_to_has_no_way_in() -> None:
     patch = np.asarray([(3.0, 3.0), (3.05, 3.0)])
     assert margin_way(swept, R, (0.0, 0.0), patch) is None
     assert margin_way(swept, R, (0.0, 0.0), np.empty((0, 2))) is None
+
+
+def test_a_way_round_an_obstacle_longer_than_the_search_box_is_found_when_asked() -> None:
+    """The patch lies 0.8 m from the start, across an obstacle no lane crossed; the swept
+    floor goes round its far end 3 m away, outside the box round the two (a frontier
+    behind a long ellipse, paper-300-04 through the daemon). Only a search of the whole
+    raster finds it."""
+    swept = SweptMap(D)
+    # Each leg two passes 6 cm apart: a way the disc fits with a little to spare.
+    for off in (0.0, 0.06):
+        swept.sweep(0.0, off, 3.0 + off, off)
+        swept.sweep(3.0 + off, off, 3.0 + off, 0.8 - off)
+        swept.sweep(3.0 + off, 0.8 - off, 0.3, 0.8 - off)
+    patch = []
+    rows, cols = swept.grid.shape
+    for row in range(rows):
+        for col in range(cols):
+            x, y = swept.centre(row, col)
+            if -0.4 < x < 0.45 and 0.55 < y < 1.05 and not swept.grid[row, col]:
+                patch.append((x, y))
+    assert margin_way(swept, R, (0.0, 0.0), np.asarray(patch)) is None
+    found = margin_way(swept, R, (0.0, 0.0), np.asarray(patch), whole=True)
+    assert found is not None
+    length, way = found
+    # Round the far end: along, up and back.
+    assert length > 2 * 3.0 and max(x for x, _ in way) > 2.8
+    assert way[-1][0] < 0.45 and 0.55 < way[-1][1] < 1.05
