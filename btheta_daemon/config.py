@@ -44,6 +44,7 @@ class PlannerConfig(_Section):
     seed: int = Field(default=0, ge=0)
     algorithm: Literal["btheta", "ba"] = "btheta"
     boundary_turn_step: float = Field(default=5.0, gt=0.0, le=90.0)
+    max_boundary_diameters: float = Field(default=20_000.0, gt=0.0)
     max_duration: float = Field(default=0.0, ge=0.0)
 
 

@@ -51,6 +51,7 @@ def test_render_round_trips(tmp_path: Path) -> None:
         ({"planner": {"algorithm": "dijkstra"}}, "planner.algorithm = 'dijkstra'"),
         ({"planner": {"seed": -3}}, "planner.seed = -3"),
         ({"planner": {"boundary_turn_step": 120}}, "planner.boundary_turn_step = 120"),
+        ({"planner": {"max_boundary_diameters": 0}}, "planner.max_boundary_diameters = 0"),
         ({"log": {"level": "loud"}}, "log.level = 'loud'"),
         ({"log": {"rotate_mb": 0}}, "log.rotate_mb = 0"),
         ({"paths": {"socket": 5}}, "paths.socket = 5"),

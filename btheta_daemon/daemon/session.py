@@ -64,7 +64,8 @@ def motion_params(config: Config) -> MotionParams:
 
 def planner_params(config: Config) -> PlannerParams:
     return PlannerParams(diameter=config.robot.diameter, algorithm=config.planner.algorithm,
-                         boundary_turn_step=config.planner.boundary_turn_step)
+                         boundary_turn_step=config.planner.boundary_turn_step,
+                         max_boundary_diameters=config.planner.max_boundary_diameters)
 
 
 def map_record(map_path: Path | None) -> dict[str, str]:

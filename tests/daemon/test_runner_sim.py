@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import dataclasses
 import os
 import signal
 from pathlib import Path
@@ -140,20 +139,17 @@ async def test_silent_robot_ends_the_run(world: WorldMap) -> None:
     assert outcome.result.reason.startswith("link_lost")
 
 
-async def test_a_run_with_a_follow_that_gave_up_says_so(world: WorldMap, tmp_path: Path,
-                                                         monkeypatch: pytest.MonkeyPatch
+async def test_a_run_with_a_follow_that_gave_up_says_so(world: WorldMap, tmp_path: Path
                                                          ) -> None:
     """A finished run whose planner gave up a boundary follow (here: follows capped at two
-    diameters) logs a warning: the floor beyond it was only looked for from the edges of
-    what was swept."""
-    from btheta_daemon.daemon import session as session_module
-
-    plain = session_module.planner_params
-    monkeypatch.setattr(session_module, "planner_params", lambda config: dataclasses.replace(
-        plain(config), max_boundary_diameters=2.0))
-    session = SimSession(Config(), world, log_dir=tmp_path / "runs")
+    diameters by planner.max_boundary_diameters) logs a warning: the floor beyond it was
+    only looked for from the edges of what was swept."""
+    config = Config.model_validate({"planner": {"max_boundary_diameters": 2.0}})
+    session = SimSession(config, world, log_dir=tmp_path / "runs")
     outcome = await session.run()
     assert outcome.result.stats is not None and outcome.result.stats.boundary_aborts > 0
     notes = [str(e.obj) for e in read_log(outcome.log_paths[0]) if e.topic == "/log"]
     assert outcome.result.finished
     assert any("gave up before closing" in note for note in notes)
+    # The floor the given-up follows left open was found from the edges of the swept.
+    assert outcome.report.coverage >= 0.98
