@@ -15,6 +15,7 @@ are explored too, by driving on into them and covering what lies beyond.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Callable, Iterable
 from functools import partial
 from typing import TYPE_CHECKING
@@ -81,6 +82,10 @@ APPROACH_DIAMETERS = 2.0
 CONTACT_FACING = math.radians(60.0)
 # The most frontiers one run explores (each may start a cover of its own).
 MAX_FRONTIER_VISITS = 200
+# Visits to one frontier: one still there after a visit (the bump explained only the point
+# aimed at, e.g. the narrow mouth of a wedge the disc gets into further along) is aimed at
+# again, at its point then nearest.
+FRONTIER_TRIES = 3
 # Covered cells (the nearest first) tried as the way home over swept floor's goal.
 HOME_TRIES = 3
 # Shortcuts kept (a few ways in per search).
@@ -118,6 +123,7 @@ class GapSweep:
         failed: set[Cell] = set()
         # The patches that are frontiers (explored, not swept), by their key.
         fronts: set[tuple[int, int]] = set()
+        visits: Counter[tuple[int, int]] = Counter()
         while True:
             anchors: dict[Cell, list[tuple[tuple[int, int], Gap]]] = {}
             reach = sorted(_reachable(robot.m, here) - failed)
@@ -152,10 +158,13 @@ class GapSweep:
                 tried.update(key for key, _ in anchors[result.goal])
                 continue
             here = yield from self.planner.backtrack(here, result)
-            # One visit per patch, whatever it achieves; when the way there failed, the
-            # patch is aimed at again from another cell.
+            # One visit per patch (FRONTIER_TRIES per frontier), whatever it achieves;
+            # when the way there failed, the patch is aimed at again from another cell.
             if here == result.goal:
-                tried.update(key for key, _ in anchors[result.goal])
+                for key, _ in anchors[result.goal]:
+                    visits[key] += 1
+                    if key not in fronts or visits[key] >= FRONTIER_TRIES:
+                        tried.add(key)
             else:
                 failed.add(result.goal)
             for key, gap in anchors.get(here, []):

@@ -104,11 +104,15 @@ def test_floor_behind_a_narrow_passage_is_found_when_every_follow_gives_up() -> 
 
 
 @pytest.mark.slow
-def test_a_paper_map_whose_follows_all_give_up_is_still_covered() -> None:
-    """paper-300-04 with every follow longer than ten diameters given up: the corner
-    behind the ellipse's pinch and the wedge that one unswept patch with the inside of an
-    obstacle no loop claimed are found from their edges (80.2 % covered without)."""
-    world = load_map(Path(__file__).resolve().parents[2] / "maps" / "paper-300-04.yaml")
+@pytest.mark.parametrize("name", ["paper-300-04", "paper-300-02"])
+def test_a_paper_map_whose_follows_all_give_up_is_still_covered(name: str) -> None:
+    """Every follow longer than ten diameters given up. paper-300-04: the corner behind
+    the ellipse's pinch and the wedge that one unswept patch with the inside of an
+    obstacle no loop claimed are found from their edges (80.2 % covered without).
+    paper-300-02: the wedge between the T and the west wall, whose frontier's nearest
+    point is a mouth the disc does not fit, is entered further along (98.7 % with one
+    visit per frontier)."""
+    world = load_map(Path(__file__).resolve().parents[2] / "maps" / f"{name}.yaml")
     assert world.start is not None
     params = dataclasses.replace(PARAMS, diameter=0.34, max_boundary_diameters=10.0)
     run = run_ideal(world, world.start, params, seed=0)
