@@ -215,7 +215,6 @@ class GapSweep:
         or floor (the cover sweeps it). The way there runs over swept floor to the centre
         nearest the target whose disc lies in swept floor, else along a followed boundary
         (its band is no wider than the disc)."""
-        yield from self._go_home()
         robot = self.planner.robot
         approach = _approach(robot.swept, robot.params.radius, gap.target)
         # Frontiers are few and their floor may be a room: worth a way round anything.
@@ -224,7 +223,10 @@ class GapSweep:
             whole=True)
         routes = [WayIn(*way)] if way is not None else self._loop_routes(here, gap)
         if not routes:
+            # Nothing to drive: the way home from the last patch waits for the next one.
             return
+        # Ways from here's centre over swept floor stay so on the way home (it sweeps).
+        yield from self._go_home()
         robot.stats.frontier_visits += 1
         route = routes[0]
         arrived = yield from follow_route(robot, route.points, "backtracking", route.side)
