@@ -26,6 +26,7 @@ from btheta_daemon.config import Config
 from btheta_daemon.coverage.params import PlannerParams
 from btheta_daemon.daemon.session import SimSession
 from btheta_daemon.evaluation.bench import DEFAULT_RADIUS, default_start
+from btheta_daemon.log_setup import configure_logging
 from btheta_daemon.sim.errors import MapError
 from btheta_daemon.sim.executor import run_ideal
 from btheta_daemon.sim.judge import judge
@@ -59,6 +60,8 @@ def run_daemon(path: Path, cap: float) -> tuple[float, float, int, str]:
 
 
 def daemon_rows(maps: list[Path], cap: float) -> int:
+    # Every capped run warns that follows gave up: that is the point here.
+    configure_logging("error", sys.stderr)
     print("map | cov % | length d | explored | ended")
     worst = 1.0
     for path in maps:
