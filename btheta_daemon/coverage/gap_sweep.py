@@ -176,13 +176,16 @@ class GapSweep:
 
     def _patches(self, explored: int) -> list[tuple[Gap, bool]]:
         """The patches to visit, each with whether it is a frontier: those only once a
-        boundary follow gave up (else every boundary is known) and while fewer than
-        MAX_FRONTIER_VISITS were explored."""
+        boundary follow ended without closing its loop (else every boundary is known) and
+        while fewer than MAX_FRONTIER_VISITS were explored."""
         robot = self.planner.robot
         # The loops' polygons the boustrophedon filled already.
         sides = self.planner.mover.sides
         found = [(gap, False) for gap in find_gaps(robot.swept, robot.loops, cache=sides)]
-        if (self.planner.params.frontiers and robot.stats.boundary_aborts > 0
+        # A follow that gave up or stopped on a known boundary closed no loop round what
+        # it followed: the floor beyond may be bounded by nothing the robot knows.
+        stats = robot.stats
+        if (self.planner.params.frontiers and stats.boundary_aborts + stats.boundary_stops > 0
                 and explored < MAX_FRONTIER_VISITS):
             found += [(gap, True) for gap in find_frontiers(
                 robot.swept, robot.loops, self._explained, FRONTIER_MIN_CELLS,

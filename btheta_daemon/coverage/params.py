@@ -40,10 +40,10 @@ class PlannerParams:
         (boustrophedon._probe) goes only as far as the floor left there needs
         (boustrophedon.reach_into) where the rest is swept or a closed loop's obstacle,
         not on to contact, which sweeps the boundary mode's band again; beyond the paper.
-    frontiers: once a boundary follow has given up, the gap sweep also explores the edges
-        of unswept floor where the robot never touched anything (gaps.find_frontiers):
-        with no loop closed round it, the floor behind a passage M's lattice could not
-        enter is otherwise never found; beyond the paper.
+    frontiers: once a boundary follow has given up or stopped on a known boundary, the
+        gap sweep also explores the edges of unswept floor where the robot never touched
+        anything (gaps.find_frontiers): with no loop closed round it, the floor behind a
+        passage M's lattice could not enter is otherwise never found; beyond the paper.
     """
 
     diameter: float = DEFAULT_DIAMETER
