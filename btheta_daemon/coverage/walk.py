@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Set
 
 from btheta_daemon.coverage.actions import Bumped
 from btheta_daemon.coverage.model_m import Cell, ModelM
@@ -27,7 +28,7 @@ OUT_OF_REACH_DIAMETERS = 0.25
 
 
 def grid_path(model: ModelM, start: Cell, goal: Cell, bad: set[tuple[Cell, Cell]],
-              corner_cutting: bool = False, avoid: frozenset[Cell] | set[Cell] = frozenset()
+              corner_cutting: bool = False, avoid: Set[Cell] = frozenset()
               ) -> list[Cell] | None:
     """The shortest 8-connected walk over M through no cell of avoid (diagonals only past
     covered cells, unless corner_cutting allows them past any)."""
