@@ -228,7 +228,7 @@ class GapSweep:
         if not routes:
             # Nothing to drive: the way home from the last patch waits for the next one.
             return
-        # Ways from here's centre over swept floor stay so on the way home (it sweeps).
+        # Found before the drive home, which only sweeps more: still a way over swept floor.
         yield from self._go_home()
         robot.stats.frontier_visits += 1
         route = routes[0]

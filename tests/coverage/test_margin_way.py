@@ -35,14 +35,15 @@ def _doorway_floor() -> SweptMap:
     return swept
 
 
-def _patch(swept: SweptMap) -> npt.NDArray[np.float64]:
-    """Room B's unswept raster points (2.4 < x < 4, 0 < y < 2)."""
+def _patch(swept: SweptMap, xs: tuple[float, float] = (2.4, 4.0),
+           ys: tuple[float, float] = (0.0, 2.0)) -> npt.NDArray[np.float64]:
+    """The unswept raster points inside the box xs x ys (by default room B)."""
     points = []
     rows, cols = swept.grid.shape
     for row in range(rows):
         for col in range(cols):
             x, y = swept.centre(row, col)
-            if 2.4 < x < 4.0 and 0.0 < y < 2.0 and not swept.grid[row, col]:
+            if xs[0] < x < xs[1] and ys[0] < y < ys[1] and not swept.grid[row, col]:
                 points.append((x, y))
     return np.asarray(points)
 
@@ -99,15 +100,9 @@ def test_a_way_round_an_obstacle_longer_than_the_search_box_is_found_when_asked(
         swept.sweep(0.0, off, 3.0 + off, off)
         swept.sweep(3.0 + off, off, 3.0 + off, 0.8 - off)
         swept.sweep(3.0 + off, 0.8 - off, 0.3, 0.8 - off)
-    patch = []
-    rows, cols = swept.grid.shape
-    for row in range(rows):
-        for col in range(cols):
-            x, y = swept.centre(row, col)
-            if -0.4 < x < 0.45 and 0.55 < y < 1.05 and not swept.grid[row, col]:
-                patch.append((x, y))
-    assert margin_way(swept, R, (0.0, 0.0), np.asarray(patch)) is None
-    found = margin_way(swept, R, (0.0, 0.0), np.asarray(patch), whole=True)
+    patch = _patch(swept, (-0.4, 0.45), (0.55, 1.05))
+    assert margin_way(swept, R, (0.0, 0.0), patch) is None
+    found = margin_way(swept, R, (0.0, 0.0), patch, whole=True)
     assert found is not None
     length, way = found
     # Round the far end: along, up and back.
