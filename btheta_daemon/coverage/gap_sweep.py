@@ -18,6 +18,7 @@ import math
 from collections import Counter
 from collections.abc import Callable, Iterable
 from functools import partial
+from itertools import chain
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -106,6 +107,7 @@ class GapSweep:
         # The way back from a large patch's cover to the cell it was entered from, driven
         # only when another patch needs the robot back on M: after the last one it stays.
         self._home: list[Callable[[], Behaviour[object]]] = []
+        self._contacts: tuple[cKDTree, np.ndarray] | None = None
 
     def _go_home(self) -> Behaviour[None]:
         legs, self._home = self._home, []
@@ -198,19 +200,33 @@ class GapSweep:
         edge (within CONTACT_FACING) and not to one side, as in a passage's mouth."""
         robot = self.planner.robot
         clear = np.zeros(len(points), dtype=bool)
-        if robot.contacts:
-            contacts = np.asarray(robot.contacts)
-            near = cKDTree(contacts[:, :2]).query_ball_point(
-                points, CONTACT_CLEAR_RADII * robot.params.radius)
-            for k, found in enumerate(near):
-                if found:
-                    turn = np.angle(np.exp(1j * (contacts[found, 2] - across[k])))
-                    clear[k] = bool(np.any(np.abs(turn) <= CONTACT_FACING))
+        found = self._contact_index()
+        if found is not None:
+            tree, contacts = found
+            near = tree.query_ball_point(points, CONTACT_CLEAR_RADII * robot.params.radius)
+            counts = np.fromiter(map(len, near), dtype=np.intp, count=len(near))
+            # One (edge point, contact) pair per contact near each point.
+            which = np.repeat(np.arange(len(near)), counts)
+            hits = np.fromiter(chain.from_iterable(near), dtype=np.intp,
+                               count=int(counts.sum()))
+            turn = np.angle(np.exp(1j * (contacts[hits, 2] - across[which])))
+            clear[which[np.abs(turn) <= CONTACT_FACING]] = True
         memory = self.planner.mover.memory
         for k in np.flatnonzero(~clear).tolist():
             clear[k] = memory.beyond(float(points[k, 0]), float(points[k, 1]),
                                      float(across[k]))
         return clear
+
+    def _contact_index(self) -> tuple[cKDTree, np.ndarray] | None:
+        """The robot's contacts as an array and a KD-tree of their points, built again only
+        when contacts were added (the list only grows); None before the first."""
+        contacts = self.planner.robot.contacts
+        if not contacts:
+            return None
+        if self._contacts is None or len(self._contacts[1]) != len(contacts):
+            array = np.asarray(contacts)
+            self._contacts = (cKDTree(array[:, :2]), array)
+        return self._contacts
 
     def _explore(self, here: Cell, gap: Gap) -> Behaviour[None]:
         """From cell here onto a frontier's target and on into it, then B-Theta* on a grid

@@ -12,7 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from btheta_daemon.coverage.gap_sweep import GAP_ANCHOR_CELLS, GapSweep, _reachable
+from btheta_daemon.coverage.boundary_run import BoundaryMemory
+from btheta_daemon.coverage.gap_sweep import (
+    CONTACT_CLEAR_RADII,
+    CONTACT_FACING,
+    GAP_ANCHOR_CELLS,
+    GapSweep,
+    _reachable,
+)
 from btheta_daemon.coverage.gaps import Gap
 from btheta_daemon.coverage.model_m import ModelM
 from btheta_daemon.coverage.path_memo import PathMemo, box, box_gap, run_of, until, until_count
@@ -156,3 +163,36 @@ def test_the_anchor_is_the_first_nearest_cell_over_all_cells(seed: int, snapped:
         assert got is not None
         assert got[0] == reach_cells[k]
         assert got[1].target == (float(points[idx[k], 0]), float(points[idx[k], 1]))
+
+
+def _explained_by_contact(contacts: list[tuple[float, float, float]], point: np.ndarray,
+                          across: float, radius: float) -> bool:
+    """The rule for one edge point, written plainly: some contact within a radius whose
+    direction is within CONTACT_FACING of the direction across the edge."""
+    return any(math.dist((cx, cy), point) <= CONTACT_CLEAR_RADII * radius
+               and abs(math.remainder(toward - across, math.tau)) <= CONTACT_FACING
+               for cx, cy, toward in contacts)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(min_value=0, max_value=2**32 - 1))
+def test_edge_points_are_explained_by_the_contacts_made_so_far(seed: int) -> None:
+    """The contacts' index is built once and again only after contacts were added: a
+    second question after more bumps sees them too."""
+    rng = np.random.default_rng(seed)
+    radius = 0.17
+    robot = SimpleNamespace(contacts=[], params=SimpleNamespace(radius=radius))
+    planner = SimpleNamespace(robot=robot,
+                              mover=SimpleNamespace(memory=BoundaryMemory(radius)))
+    sweep = GapSweep(planner)  # type: ignore[arg-type]
+    points = rng.uniform(-1.0, 1.0, (int(rng.integers(1, 40)), 2))
+    across = rng.uniform(-math.pi, math.pi, len(points))
+    assert not sweep._explained(points, across).any()
+    for _ in range(3):
+        for _ in range(int(rng.integers(1, 15))):
+            x, y = rng.uniform(-1.2, 1.2, 2)
+            robot.contacts.append((float(x), float(y), float(rng.uniform(-math.pi, math.pi))))
+        got = sweep._explained(points, across)
+        want = [_explained_by_contact(robot.contacts, p, float(a), radius)
+                for p, a in zip(points, across, strict=True)]
+        assert got.tolist() == want
