@@ -100,6 +100,9 @@ def bench(
                        ] = True,
     max_actions: Annotated[int, typer.Option(
         help="cut an online run after this many planner actions")] = DEFAULT_MAX_ACTIONS,
+    repeat: Annotated[int, typer.Option(
+        min=1, help="run each planner this many times: CPU is the least, the paths must "
+                    "agree")] = 1,
 ) -> None:
     """Run the planners on maps against the ideal executor and judge their coverage."""
     chosen = _planners(planner)
@@ -121,7 +124,7 @@ def bench(
                 progress.update(task, description=f"{world.name} / {name}")
                 run = run_planner(world, name, pose, seed=seed, compare=compare,
                                   max_actions=max_actions, clearance=clearance,
-                                  accessible=accessible)
+                                  accessible=accessible, repeat=repeat)
                 runs.append(run.result)
                 progress.console.print(_one_line(run.result))
                 if trajectories is not None:

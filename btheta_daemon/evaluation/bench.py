@@ -24,6 +24,7 @@ from btheta_daemon.coverage.bcd import bcd_coverage
 from btheta_daemon.coverage.bcd_grid import BoolGrid
 from btheta_daemon.coverage.params import DEFAULT_DIAMETER, PlannerParams, PlannerStats
 from btheta_daemon.coverage.planner import BThetaPlanner
+from btheta_daemon.errors import BthetaError
 from btheta_daemon.evaluation.centres import valid_centres
 from btheta_daemon.evaluation.draw import CoverageMasks
 from btheta_daemon.evaluation.trace import Point, Trace
@@ -40,6 +41,10 @@ DEFAULT_RADIUS = DEFAULT_DIAMETER / 2
 # A run that has not finished after this many actions is cut (and reported as such); a
 # paper-sized map takes tens of thousands.
 DEFAULT_MAX_ACTIONS = 400_000
+
+
+class BenchError(BthetaError):
+    """A bench run that cannot be measured as asked."""
 
 
 @dataclass(frozen=True)
@@ -171,17 +176,24 @@ def _offline(world: WorldMap, start: Pose, radius: float, clearance: Clearance) 
 def run_planner(world: WorldMap, planner: PlannerName, start: Pose, *, seed: int = 0,
                 radius: float = DEFAULT_RADIUS, compare: bool = True,
                 max_actions: int = DEFAULT_MAX_ACTIONS,
-                clearance: Clearance | None = None, accessible: BoolGrid | None = None
-                ) -> Run:
+                clearance: Clearance | None = None, accessible: BoolGrid | None = None,
+                repeat: int = 1) -> Run:
     """One planner on one map from start, judged; online runs stop after max_actions.
 
     clearance and accessible (the judge's accessible_mask for this start) may be cached by
-    a caller running several planners on one map."""
+    a caller running several planners on one map. With repeat > 1 the planner runs that
+    many times and its CPU time is the least of them (a busy host only ever adds time);
+    every run must drive the same path, else BenchError."""
+    if repeat < 1:
+        raise BenchError(f"repeat must be at least 1, got {repeat}")
     clearance = clearance if clearance is not None else Clearance(world)
-    if planner == "bcd":
-        raw = _offline(world, start, radius, clearance)
-    else:
-        raw = _online(world, start, planner, seed, radius, clearance, compare, max_actions)
+    raw = _raw(world, planner, start, seed, radius, clearance, compare, max_actions)
+    for k in range(2, repeat + 1):
+        again = _raw(world, planner, start, seed, radius, clearance, False, max_actions)
+        if again.trace != raw.trace:
+            raise BenchError(f"map {world.name}: {planner} drove another path on run {k} "
+                             f"of {repeat} from the same start and seed")
+        raw = dataclasses.replace(raw, cpu_s=min(raw.cpu_s, again.cpu_s))
     report = judge(world, np.asarray(raw.trace.points, dtype=float), (start.x, start.y),
                    radius, accessible=accessible, clearance=clearance)
     d = 2 * radius
@@ -198,6 +210,13 @@ def run_planner(world: WorldMap, planner: PlannerName, start: Pose, *, seed: int
         finished=raw.finished)
     return Run(result=result, trace=raw.trace, starts=raw.starts, ends=raw.ends,
                report=report)
+
+
+def _raw(world: WorldMap, planner: PlannerName, start: Pose, seed: int, radius: float,
+         clearance: Clearance, compare: bool, max_actions: int) -> _Raw:
+    if planner == "bcd":
+        return _offline(world, start, radius, clearance)
+    return _online(world, start, planner, seed, radius, clearance, compare, max_actions)
 
 
 def default_start(world: WorldMap, radius: float, seed: int) -> Pose:
@@ -218,15 +237,16 @@ def default_start(world: WorldMap, radius: float, seed: int) -> Pose:
 
 def bench(cases: Iterable[tuple[WorldMap, Pose]], planners: Sequence[PlannerName], *,
           seed: int = 0, radius: float = DEFAULT_RADIUS, compare: bool = True,
-          max_actions: int = DEFAULT_MAX_ACTIONS) -> Iterator[Run]:
-    """Every planner on every (world, start) case, one run at a time."""
+          max_actions: int = DEFAULT_MAX_ACTIONS, repeat: int = 1) -> Iterator[Run]:
+    """Every planner on every (world, start) case, one run at a time (see run_planner for
+    repeat)."""
     for world, start in cases:
         clearance = Clearance(world)
         accessible = accessible_mask(world, (start.x, start.y), radius)
         for planner in planners:
             yield run_planner(world, planner, start, seed=seed, radius=radius,
                               compare=compare, max_actions=max_actions, clearance=clearance,
-                              accessible=accessible)
+                              accessible=accessible, repeat=repeat)
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -11,8 +12,10 @@ from PIL import Image
 from rich.console import Console
 from typer.testing import CliRunner
 
+import btheta_daemon.evaluation.bench as bench_module
 from btheta_daemon.cli import app
 from btheta_daemon.evaluation.bench import (
+    BenchError,
     Run,
     RunResult,
     default_start,
@@ -102,6 +105,36 @@ def test_medians_per_planner(runs: dict[str, Run]) -> None:
     assert bcd.expansions_ratio is None
 
 
+def test_a_repeated_run_is_the_same_run_timed_at_its_quickest(runs: dict[str, Run]) -> None:
+    once = runs["btheta"]
+    twice = run_planner(tiny_world(), "btheta", START, seed=0, repeat=3)
+    assert twice.trace == once.trace
+    figures = {k: v for k, v in twice.result.to_json().items() if k != "cpu_s"}
+    assert figures == {k: v for k, v in once.result.to_json().items() if k != "cpu_s"}
+    assert twice.result.single_goal_expansions == once.result.single_goal_expansions
+
+
+def test_a_planner_that_drives_another_path_when_repeated_is_refused(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    real = bench_module._offline
+    calls = []
+
+    def drifting(*args: object) -> object:
+        raw = real(*args)  # type: ignore[arg-type]
+        calls.append(raw)
+        if len(calls) == 1:
+            return raw
+        points = ((raw.trace.points[0][0] + 1e-9, raw.trace.points[0][1]),
+                  *raw.trace.points[1:])
+        return dataclasses.replace(raw, trace=dataclasses.replace(raw.trace, points=points))
+
+    monkeypatch.setattr(bench_module, "_offline", drifting)
+    with pytest.raises(BenchError, match="bcd drove another path on run 2 of 2"):
+        run_planner(tiny_world(), "bcd", START, repeat=2)
+    with pytest.raises(BenchError, match="repeat must be at least 1"):
+        run_planner(tiny_world(), "bcd", START, repeat=0)
+
+
 def test_a_map_without_start_gets_a_valid_seeded_one() -> None:
     world = tiny_world().with_start(None)
     a, b = default_start(world, 0.17, 1), default_start(world, 0.17, 1)
@@ -155,3 +188,12 @@ def test_the_bundled_room_is_covered_though_a_way_home_bumps_both_ways_round() -
     assert world.start is not None
     run = run_planner(world, "btheta", world.start, compare=False)
     assert run.result.coverage >= 0.9995
+
+
+def test_bench_command_refuses_a_repeat_under_one(tmp_path: Path) -> None:
+    map_path = tmp_path / "tiny.yaml"
+    save_map(tiny_world(), map_path)
+    result = CliRunner().invoke(app, ["bench", str(map_path), "--planner", "bcd",
+                                      "--repeat", "0"])
+    assert result.exit_code == 2
+    assert "--repeat" in result.output
