@@ -1,6 +1,7 @@
 """The gap sweep's helpers: the bounding-box test (a path is skipped without measuring when
-its box lies beyond the limit from the gap's) and the run of a path's vertices a way in
-along it takes, with its length."""
+its box lies beyond the limit from the gap's), the run of a path's vertices a way in along
+it takes, with its length, the reuse of searches, the anchor cell, and which frontier edge
+points the robot's contacts explain."""
 
 from __future__ import annotations
 
