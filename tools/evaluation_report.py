@@ -16,25 +16,25 @@ import statistics
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+
+from btheta_daemon.evaluation.bench import RunResult, summarise
+from btheta_daemon.evaluation.tables import percent
 
 PLANNER_NAMES = {"btheta": "B-Theta*", "ba": "BA*", "bcd": "BCD"}
-
-Run = dict[str, Any]
 
 
 class ReportError(Exception):
     """A bench JSON file that cannot be read as one."""
 
 
-def load_runs(paths: Sequence[Path]) -> dict[tuple[str, str], Run]:
+def load_runs(paths: Sequence[Path]) -> dict[tuple[str, str], RunResult]:
     """(map, planner) -> run, the last file winning."""
-    runs: dict[tuple[str, str], Run] = {}
+    runs: dict[tuple[str, str], RunResult] = {}
     for path in paths:
         try:
             data = json.loads(path.read_text())
-            for run in data["runs"]:
-                runs[(run["map"], run["planner"])] = run
+            for run in map(RunResult.from_json, data["runs"]):
+                runs[(run.map, run.planner)] = run
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ReportError(f"{path}: not a `btheta bench --json` file ({exc})") from exc
     return runs
@@ -44,13 +44,10 @@ def _row(cells: Sequence[str]) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
-def _median(runs: Sequence[Run], key: str) -> float:
-    return float(statistics.median(float(run[key]) for run in runs))
-
-
-def comparison(runs: dict[tuple[str, str], Run]) -> list[str]:
+def comparison(runs: dict[tuple[str, str], RunResult]) -> list[str]:
     """Coverage, length, regions and efficiency per map for every planner present."""
-    planners = [p for p in PLANNER_NAMES if any(k[1] == p for k in runs)]
+    summaries = summarise(list(runs.values()))
+    planners = [summary.planner for summary in summaries]
     maps = sorted({k[0] for k in runs})
     head = ["map"] + [f"{PLANNER_NAMES[p]} {c}" for p in planners
                       for c in ("cov %", "length d", "regions", "effic.")]
@@ -60,19 +57,20 @@ def comparison(runs: dict[tuple[str, str], Run]) -> list[str]:
         for p in planners:
             run = runs.get((name, p))
             cells += (["-"] * 4 if run is None else [
-                f"{100 * run['coverage']:.2f}", f"{run['path_length_d']:.1f}",
-                str(run["regions"]), f"{run['efficiency']:.3f}"])
+                percent(run.coverage), f"{run.path_length_d:.1f}", str(run.regions),
+                f"{run.efficiency:.3f}"])
         lines.append(_row(cells))
     cells = ["median"]
-    for p in planners:
-        of = [run for (_, planner), run in runs.items() if planner == p]
-        cells += [f"{100 * _median(of, 'coverage'):.2f}", f"{_median(of, 'path_length_d'):.1f}",
-                  f"{_median(of, 'regions'):g}", f"{_median(of, 'efficiency'):.3f}"]
+    for summary in summaries:
+        regions = statistics.median(
+            run.regions for (_, planner), run in runs.items() if planner == summary.planner)
+        cells += [percent(summary.coverage), f"{summary.path_length_d:.1f}", f"{regions:g}",
+                  f"{summary.efficiency:.3f}"]
     lines.append(_row(cells))
     return lines
 
 
-def btheta_detail(runs: dict[tuple[str, str], Run]) -> list[str]:
+def btheta_detail(runs: dict[tuple[str, str], RunResult]) -> list[str]:
     """B-Theta*'s path by kind, planner CPU, and multi-goal against k single-goal expansions."""
     head = ["map", "boustrophedon d", "boundary d", "backtracking d", "cpu s",
             "expansions", "k single-goal", "ratio"]
@@ -80,11 +78,11 @@ def btheta_detail(runs: dict[tuple[str, str], Run]) -> list[str]:
     for (name, planner), run in sorted(runs.items()):
         if planner != "btheta":
             continue
-        ratio = run.get("expansions_ratio")
+        ratio = run.expansions_ratio
         lines.append(_row([
-            name, f"{run['boustrophedon_d']:.1f}", f"{run['boundary_d']:.1f}",
-            f"{run['backtracking_d']:.1f}", f"{run['cpu_s']:.2f}", str(run["expansions"]),
-            str(run["single_goal_expansions"] or "-"), "-" if ratio is None else f"{ratio:.3f}"]))
+            name, f"{run.boustrophedon_d:.1f}", f"{run.boundary_d:.1f}",
+            f"{run.backtracking_d:.1f}", f"{run.cpu_s:.2f}", str(run.expansions),
+            str(run.single_goal_expansions or "-"), "-" if ratio is None else f"{ratio:.3f}"]))
     return lines
 
 

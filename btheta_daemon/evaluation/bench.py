@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -32,7 +32,7 @@ from btheta_daemon.pose import Pose
 from btheta_daemon.sim.errors import MapError
 from btheta_daemon.sim.executor import IdealExecutor
 from btheta_daemon.sim.geometry import Clearance
-from btheta_daemon.sim.judge import CoverageReport, accessible_mask, judge
+from btheta_daemon.sim.judge import CoverageReport, judge
 from btheta_daemon.sim.world import WorldMap
 
 PlannerName = Literal["btheta", "ba", "bcd"]
@@ -81,6 +81,13 @@ class RunResult:
         data = dataclasses.asdict(self)
         data["expansions_ratio"] = self.expansions_ratio
         return data
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> RunResult:
+        """The result to_json wrote (KeyError or TypeError when data is not one)."""
+        fields = {f.name: data[f.name] for f in dataclasses.fields(cls)}
+        fields["start"] = tuple(fields["start"])
+        return cls(**fields)
 
 
 @dataclass(frozen=True, eq=False)
@@ -233,20 +240,6 @@ def default_start(world: WorldMap, radius: float, seed: int) -> Pose:
     k = int(np.random.default_rng(seed).integers(xs.size))
     x, y = grid.point((int(xs[k]), int(ys[k])))
     return Pose(x, y, 0.0)
-
-
-def bench(cases: Iterable[tuple[WorldMap, Pose]], planners: Sequence[PlannerName], *,
-          seed: int = 0, radius: float = DEFAULT_RADIUS, compare: bool = True,
-          max_actions: int = DEFAULT_MAX_ACTIONS, repeat: int = 1) -> Iterator[Run]:
-    """Every planner on every (world, start) case, one run at a time (see run_planner for
-    repeat)."""
-    for world, start in cases:
-        clearance = Clearance(world)
-        accessible = accessible_mask(world, (start.x, start.y), radius)
-        for planner in planners:
-            yield run_planner(world, planner, start, seed=seed, radius=radius,
-                              compare=compare, max_actions=max_actions, clearance=clearance,
-                              accessible=accessible, repeat=repeat)
 
 
 @dataclass(frozen=True)

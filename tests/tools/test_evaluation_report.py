@@ -9,6 +9,8 @@ from types import ModuleType
 
 import pytest
 
+from btheta_daemon.evaluation.bench import RunResult
+
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "evaluation_report.py"
 
 
@@ -21,10 +23,14 @@ def _tool() -> ModuleType:
 
 
 def _run(name: str, planner: str, coverage: float, length: float) -> dict[str, object]:
-    return {"map": name, "planner": planner, "coverage": coverage, "path_length_d": length,
-            "regions": 3, "efficiency": 100.0 / length, "boustrophedon_d": length / 2,
-            "boundary_d": length / 4, "backtracking_d": length / 4, "cpu_s": 0.5,
-            "expansions": 10, "single_goal_expansions": 40, "expansions_ratio": 0.25}
+    """What `btheta bench --json` writes for one run."""
+    return RunResult(
+        map=name, planner=planner, start=(0.5, 0.5, 0.0),  # type: ignore[arg-type]
+        coverage=coverage, coverage_allowance=coverage, accessible_area_m2=10.0,
+        path_length_d=length, boustrophedon_d=length / 2, boundary_d=length / 4,
+        backtracking_d=length / 4, regions=3, efficiency=100.0 / length,
+        max_penetration_m=0.0, cpu_s=0.5, expansions=10, single_goal_expansions=40,
+        actions=100, finished=True).to_json()
 
 
 def _write(path: Path, runs: list[dict[str, object]]) -> Path:
